@@ -1,0 +1,29 @@
+cmake_minimum_required(VERSION 3.0.2)
+project(assisted_living)
+
+find_package(catkin REQUIRED COMPONENTS message_generation std_msgs geometry_msgs)
+
+catkin_python_setup()
+
+add_message_files(FILES
+  Skeleton.msg
+  TrackingState.msg
+  Activity.msg
+)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+
+catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
+
+file(GLOB NODE_SCRIPTS ${PROJECT_SOURCE_DIR}/nodes/*)
+catkin_install_python(PROGRAMS ${NODE_SCRIPTS} scripts/assisted-living
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY launch config models msg
+  DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  file(GLOB ROSTEST_FILES ${PROJECT_SOURCE_DIR}/test/*.test)
+  foreach(T ${ROSTEST_FILES})
+    add_rostest(${T})
+  endforeach()
+endif()

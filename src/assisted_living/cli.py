@@ -1,0 +1,31 @@
+"""`assisted-living SUBCOMMAND ...`: one entry point, each subcommand in its own module.
+
+A subcommand module defines ``add_arguments(parser)`` and ``run(args) -> int``; it is
+imported only when its subcommand runs, so ``--help`` stays fast.
+"""
+import argparse
+import importlib
+import sys
+
+SUBCOMMANDS = {
+    # name: (module, one-line help)
+}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="assisted-living", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name, (module, help_text) in SUBCOMMANDS.items():
+        sub.add_parser(name, help=help_text, add_help=False)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv or argv[0] not in SUBCOMMANDS:
+        parser.parse_args(argv)
+        return 2
+    name = argv[0]
+    module = importlib.import_module(SUBCOMMANDS[name][0])
+    sub_parser = argparse.ArgumentParser(prog=f"assisted-living {name}",
+                                         description=SUBCOMMANDS[name][1])
+    module.add_arguments(sub_parser)
+    args = sub_parser.parse_args(argv[1:])
+    return int(module.run(args) or 0)
