@@ -5,11 +5,13 @@ find_package(catkin REQUIRED COMPONENTS message_generation std_msgs geometry_msg
 
 catkin_python_setup()
 
-add_message_files(FILES
-  Skeleton.msg
-  TrackingState.msg
-  Activity.msg
-)
+# Every msg/*.msg and srv/*.srv is generated; adding one needs no edit here.
+file(GLOB MSG_FILES RELATIVE ${PROJECT_SOURCE_DIR}/msg ${PROJECT_SOURCE_DIR}/msg/*.msg)
+add_message_files(FILES ${MSG_FILES})
+file(GLOB SRV_FILES RELATIVE ${PROJECT_SOURCE_DIR}/srv ${PROJECT_SOURCE_DIR}/srv/*.srv)
+if(SRV_FILES)
+  add_service_files(FILES ${SRV_FILES})
+endif()
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 
 catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
