@@ -248,3 +248,309 @@ def load_utkinect(data_dir=None, joints: int = 20, labels_file: str = "actionLab
     if wanted is not None and not sequences:
         raise ValueError(f"none of the recordings {sorted(wanted)} is in {labels_path}")
     return sequences
+
+
+# --------------------------------------------------------------------------------------
+# CAD-60
+
+CAD60_RATE_HZ = 30.0
+CAD60_ACTIVITIES = (
+    "brushing teeth", "cooking (chopping)", "cooking (stirring)", "drinking water",
+    "opening pill container", "relaxing on couch", "rinsing mouth with water",
+    "talking on couch", "talking on the phone", "wearing contact lenses",
+    "working on computer", "writing on whiteboard")
+"""The 12 activities of CAD-60 (besides ``still``, ``random`` and the unlabelled file)."""
+CAD60_ROBOT_ACTIVITIES = ("still", "talking on the phone", "working on computer")
+"""The CAD-60 classes the robot's activities share (section 3.1.2): standing still,
+talking on the phone, working on computer."""
+_CAD60_VALUES = 1 + 11 * 14 + 4 * 4  # Frame#, 11 x (ORI 9, ORI_CONF, x, y, z, P_CONF), 4 x (x, y, z, P_CONF)
+# CAD-60 joint order (README) -> index in our OpenNI-15 order, with left and right swapped
+# (see read_cad60_file).
+_CAD60_NAMES = ("head", "neck", "torso", "left_shoulder", "left_elbow", "right_shoulder",
+                "right_elbow", "left_hip", "left_knee", "right_hip", "right_knee",
+                "left_hand", "right_hand", "left_foot", "right_foot")
+
+
+def read_cad60_file(path, use_confidence: bool = False) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One CAD-60 sequence file: (frame numbers (T,), positions (T, 15, 3), valid (T, 15)).
+
+    Positions are converted from NiTE real-world millimetres (x to the sensor's right,
+    y up, z depth) to project metres ``(z, -x, y) / 1000``. NiTE's LEFT/RIGHT names are
+    mirrored: its LEFT_* joints are the person's right (three of the four subjects hold
+    the phone in the "LEFT" hand, and the dataset has one left-handed subject), so they
+    are swapped into anatomical names, the project's convention. NiTE keeps estimating a
+    joint it is not confident about (38% of the frames of one elbow and hand; the
+    positions still move smoothly) and openni_tracker publishes those estimates to the
+    robot, so by default every joint is valid; ``use_confidence`` marks joints of
+    confidence 0 invalid instead. The file must end with ``END``.
+    """
+    path = pathlib.Path(path)
+    rows, line_numbers = _read_numeric_rows(path, _CAD60_VALUES, separator=",",
+                                            allow_trailing_empty=True, end_marker="END")
+    frames = rows[:, 0]
+    step = np.diff(frames)
+    if np.any(step <= 0):
+        bad = int(np.flatnonzero(step <= 0)[0]) + 1
+        raise DatasetError(path, line_numbers[bad], f"frame number {frames[bad]:g} does not increase")
+    xyz, conf = [], []
+    for j in range(11):
+        base = 1 + 14 * j + 10
+        xyz.append(rows[:, base:base + 3])
+        conf.append(rows[:, base + 3])
+    for j in range(4):
+        base = 1 + 11 * 14 + 4 * j
+        xyz.append(rows[:, base:base + 3])
+        conf.append(rows[:, base + 3])
+    nite = np.stack(xyz, axis=1) / 1000.0
+    conf = np.stack(conf, axis=1)
+    if not np.all(np.isfinite(nite)):
+        bad = int(np.flatnonzero(~np.isfinite(nite).all(axis=(1, 2)))[0])
+        raise DatasetError(path, line_numbers[bad], "position is not finite")
+    positions_named = np.stack([nite[..., 2], -nite[..., 0], nite[..., 1]], axis=-1)
+    valid_named = (conf > 0.5) if use_confidence else np.ones(conf.shape, dtype=bool)
+    # NiTE name -> anatomical name: swap left_/right_.
+    anatomical = [n.replace("left_", "@").replace("right_", "left_").replace("@", "right_")
+                  for n in _CAD60_NAMES]
+    order = [anatomical.index(name) for name in OPENNI15.joint_names]
+    return frames.astype(int), positions_named[:, order], valid_named[:, order]
+
+
+def load_cad60(data_dir=None, joints: int = 15, activities: Optional[SequenceType[str]] = None,
+               subjects: Optional[Iterable[str]] = None, use_confidence: bool = False,
+               include_unlabeled: bool = False) -> List[Sequence]:
+    """CAD-60 sequences labelled by ``labels_all_subjects.csv`` (one sequence per file).
+
+    ``activities`` keeps only those labels (default: every label except ``UNLABELED``);
+    ``subjects`` keeps some of ``s1``..``s4``. ``extra['recording']`` is the 10-digit id.
+    The CSV's frame count must match the file's. Only 15-joint data exists (``joints=15``).
+    """
+    if joints != 15:
+        raise ValueError("CAD-60 has the 15 OpenNI joints only (joints=15)")
+    folder = dataset_dir("cad60", data_dir)
+    labels_path = folder / "labels_all_subjects.csv"
+    wanted_subjects = set(subjects) if subjects is not None else None
+    sequences = []
+    with open(labels_path, encoding="utf-8", newline="") as f:
+        reader = csv.DictReader(f)
+        missing = {"subject", "sequence_id", "activity", "frames"} - set(reader.fieldnames or ())
+        if missing:
+            raise DatasetError(labels_path, 1, f"missing columns {sorted(missing)}")
+        for row in reader:
+            line_no = reader.line_num
+            activity = row["activity"]
+            if activity == "UNLABELED" and not include_unlabeled:
+                continue
+            if activities is not None and activity not in activities:
+                continue
+            subject = f"s{row['subject']}"
+            if wanted_subjects is not None and subject not in wanted_subjects:
+                continue
+            path = folder / f"{row['sequence_id']}.txt"
+            if not path.is_file():
+                raise DatasetError(labels_path, line_no, f"{path.name} not found")
+            frames, positions, valid = read_cad60_file(path, use_confidence=use_confidence)
+            try:
+                expected = int(row["frames"])
+            except ValueError:
+                raise DatasetError(labels_path, line_no, f"frames {row['frames']!r} is not an integer") from None
+            if expected != len(frames):
+                raise DatasetError(path, len(frames), f"{len(frames)} frames, but {labels_path.name}"
+                                   f" line {line_no} says {expected}")
+            sequences.append(Sequence.from_sensor_positions(
+                positions, valid=valid, times=(frames - frames[0]) / CAD60_RATE_HZ,
+                subject=subject, activity=activity, joint_model=OPENNI15.name,
+                rate_hz=CAD60_RATE_HZ, source=f"CAD-60 {path.name}",
+                extra={"recording": row["sequence_id"], "dataset": "cad60"}))
+    if not sequences:
+        raise ValueError(f"no CAD-60 sequence matches activities={activities} subjects={subjects}")
+    return sequences
+
+
+# --------------------------------------------------------------------------------------
+# MSR-Action3D
+
+MSR_RATE_HZ = 15.0
+MSR_ACTIONS = (
+    "high arm wave", "horizontal arm wave", "hammer", "hand catch", "forward punch",
+    "high throw", "draw x", "draw tick", "draw circle", "hand clap", "two hand wave",
+    "side-boxing", "bend", "forward kick", "side kick", "jogging", "tennis swing",
+    "tennis serve", "golf swing", "pick up & throw")
+"""Actions a01..a20."""
+MSR_ACTION_SETS = {
+    "AS1": (2, 3, 5, 6, 10, 13, 18, 20),
+    "AS2": (1, 4, 7, 8, 9, 11, 12, 14),
+    "AS3": (6, 14, 15, 16, 17, 18, 19, 20),
+}
+"""The three action sets of Li et al. (2010), by action number."""
+MSR_SCREEN_INTRINSICS = {"focal_px": 285.63, "cx": 160.0, "cy": 120.0, "depth_units_per_m": 250.0}
+"""Pinhole model of the screen release (320x240): u = cx + f x/z, v = cy - f y/z,
+depth = 250 z. Fitted by least squares to the real-world release (residual <= 0.5 px,
+the rounding of the integer pixels)."""
+# File joint order (README "as used by public loaders") -> our KINECT20 names. The
+# loaders' R/L names are mirrored: the arm the subjects were told to use (their right)
+# is the file's "L" arm in every high-arm-wave, hammer and high-throw sequence. The
+# anatomical names are therefore the swapped ones.
+_MSR_FILE_JOINTS = ("left_shoulder", "right_shoulder", "shoulder_center", "spine", "left_hip",
+                    "right_hip", "hip_center", "left_elbow", "right_elbow", "left_wrist",
+                    "right_wrist", "left_hand", "right_hand", "left_knee", "right_knee",
+                    "left_ankle", "right_ankle", "left_foot", "right_foot", "head")
+_MSR_ORDER = np.array([_MSR_FILE_JOINTS.index(n) for n in KINECT20.joint_names], dtype=int)
+_MSR_NAME = re.compile(r"a(\d\d)_s(\d\d)_e(\d\d)_skeleton(3D)?\.txt")
+
+
+def read_msr_file(path, version: str = "real_world") -> Tuple[np.ndarray, np.ndarray]:
+    """One MSR-Action3D file: positions (T, 20, 3) in project metres and valid (T, 20).
+
+    Real-world: ``x y z c`` in metres, x to the sensor's LEFT, y up, z depth, giving
+    ``(z, x, y)``. Screen: ``u v depth c`` back-projected with MSR_SCREEN_INTRINSICS.
+    The fourth column is not a tracking confidence (it is 0 for the neck, spine and hip
+    centre in ~98% of frames), so it is ignored. A frame whose 20 joints are all zero
+    (``a13_s09_e02``) is invalid. The row count must be a multiple of 20.
+    """
+    path = pathlib.Path(path)
+    rows, line_numbers = _read_numeric_rows(path, 4)
+    n_joints = KINECT20.n_joints
+    if len(rows) % n_joints:
+        raise DatasetError(path, line_numbers[-1], f"{len(rows)} rows is not a multiple of "
+                           f"{n_joints} joints (truncated file?)")
+    data = rows.reshape(-1, n_joints, 4)[:, _MSR_ORDER, :3]
+    if not np.all(np.isfinite(data)):
+        bad = int(np.flatnonzero(~np.isfinite(rows).all(axis=1))[0])
+        raise DatasetError(path, line_numbers[bad], "value is not finite")
+    blank = np.all(data == 0, axis=(1, 2))
+    if version == "real_world":
+        x, y, z = data[..., 0], data[..., 1], data[..., 2]
+    elif version == "screen":
+        k = MSR_SCREEN_INTRINSICS
+        z = data[..., 2] / k["depth_units_per_m"]
+        x = (data[..., 0] - k["cx"]) * z / k["focal_px"]
+        y = (k["cy"] - data[..., 1]) * z / k["focal_px"]
+    else:
+        raise ValueError(f"version must be 'real_world' or 'screen', not {version!r}")
+    positions = np.stack([z, x, y], axis=-1)
+    valid = np.repeat(~blank[:, None], n_joints, axis=1) & (z > 0)
+    positions = np.where(valid[..., None], positions, 0.0)
+    return positions, valid
+
+
+def msr_file_list(folder: pathlib.Path) -> List[str]:
+    """The 557 sequence names of ``files_used_in_cvpr12_paper.txt``."""
+    path = folder / "files_used_in_cvpr12_paper.txt"
+    names = []
+    with open(path, encoding="ascii", errors="replace") as f:
+        for line_no, line in enumerate(f, start=1):
+            text = line.strip()
+            if not text:
+                continue
+            if not re.fullmatch(r"a\d\d_s\d\d_e\d\d", text):
+                raise DatasetError(path, line_no, f"not a sequence name: {text!r}")
+            names.append(text)
+    return names
+
+
+def load_msr_action3d(data_dir=None, joints: int = 20, version: str = "real_world",
+                      action_set: Optional[str] = None, file_list: str = "cvpr12",
+                      subjects: Optional[Iterable[int]] = None,
+                      actions: Optional[Iterable[int]] = None) -> List[Sequence]:
+    """MSR-Action3D sequences.
+
+    ``version``: ``real_world`` or ``screen``. ``file_list``: ``cvpr12`` (the 557 of the
+    usual protocol) or ``all`` (567; a sequence with no valid frame, the all-zero
+    ``a13_s09_e02``, is skipped). ``action_set``: ``AS1``/``AS2``/``AS3`` or None (all 20).
+    ``subjects``/``actions`` filter by number. ``subject`` is ``sSS``;
+    ``extra['action_number']`` is ``AA``.
+    """
+    folder = dataset_dir("msr_action3d", data_dir)
+    sub = {"real_world": ("real_world_skeleton3D", "_skeleton3D.txt"),
+           "screen": ("screen_skeleton_20joints", "_skeleton.txt")}
+    if version not in sub:
+        raise ValueError(f"version must be 'real_world' or 'screen', not {version!r}")
+    sub_dir, suffix = sub[version]
+    if file_list == "cvpr12":
+        names = msr_file_list(folder)
+    elif file_list == "all":
+        names = sorted(p.name[:-len(suffix)] for p in (folder / sub_dir).glob("*" + suffix))
+    else:
+        raise ValueError(f"file_list must be 'cvpr12' or 'all', not {file_list!r}")
+    wanted_actions = set(MSR_ACTION_SETS[action_set]) if action_set else None
+    if action_set and action_set not in MSR_ACTION_SETS:
+        raise ValueError(f"action_set must be one of {sorted(MSR_ACTION_SETS)}")
+    if actions is not None:
+        wanted_actions = set(actions) & wanted_actions if wanted_actions else set(actions)
+    wanted_subjects = set(subjects) if subjects is not None else None
+    sequences = []
+    for name in names:
+        action, subject, trial = (int(v) for v in re.findall(r"\d\d", name))
+        if wanted_actions is not None and action not in wanted_actions:
+            continue
+        if wanted_subjects is not None and subject not in wanted_subjects:
+            continue
+        path = folder / sub_dir / (name + suffix)
+        if not path.is_file():
+            raise FileNotFoundError(f"{path} (listed in the file list) not found")
+        positions, valid = read_msr_file(path, version)
+        if not valid.any():
+            continue
+        positions, valid, model_name = _map_joints(positions, valid, joints)
+        sequences.append(Sequence.from_sensor_positions(
+            positions, valid=valid, times=np.arange(len(positions)) / MSR_RATE_HZ,
+            subject=f"s{subject:02d}", activity=MSR_ACTIONS[action - 1], joint_model=model_name,
+            rate_hz=MSR_RATE_HZ, source=f"MSR-Action3D {version} {path.name}",
+            extra={"recording": name, "trial": f"e{trial:02d}", "action_number": f"{action:02d}",
+                   "dataset": "msr_action3d"}))
+    if not sequences:
+        raise ValueError("no MSR-Action3D sequence matches the filters")
+    return sequences
+
+
+# --------------------------------------------------------------------------------------
+# The project's own format and the dispatcher
+
+def load_project(data_dir, joints: Optional[int] = None) -> List[Sequence]:
+    """Every ``.alseq`` file below ``data_dir`` (recordings, synthesiser output).
+
+    ``joints=15`` maps 20-joint files to 15 joints; ``joints=20`` refuses 15-joint files.
+    ``extra['recording']`` defaults to the file path (one file = one left-out unit).
+    """
+    folder = pathlib.Path(data_dir) if data_dir else data_root(None) / "project"
+    if not folder.is_dir():
+        raise FileNotFoundError(f"project recordings folder {folder} not found (pass --data-dir)")
+    from .sequence_io import iter_sequence_files, read_sequence
+    sequences = []
+    for path in iter_sequence_files(folder):
+        seq = read_sequence(path)
+        seq.extra.setdefault("recording", os.path.relpath(path, folder))
+        seq.extra.setdefault("dataset", "project")
+        sequences.append(to_joints(seq, joints, path))
+    if not sequences:
+        raise FileNotFoundError(f"no .alseq files under {folder}")
+    return sequences
+
+
+def to_joints(seq: Sequence, joints: Optional[int], what="sequence") -> Sequence:
+    """``seq`` with ``joints`` joints (None: unchanged); 20 -> 15 via KINECT20_TO_OPENNI15_INDEX."""
+    n = seq.model.n_joints
+    if joints is None or joints == n:
+        return seq
+    if joints == 15 and n == 20:
+        idx = KINECT20_TO_OPENNI15_INDEX
+        # Both models' torso is the SDK spine, so torso-frame coordinates carry over.
+        return Sequence(positions=seq.positions[:, idx], positions_torso=seq.positions_torso[:, idx],
+                        valid=seq.valid[:, idx], times=seq.times, labels=seq.labels,
+                        subject=seq.subject, activity=seq.activity, joint_model=OPENNI15.name,
+                        frame_id=seq.frame_id, rate_hz=seq.rate_hz, source=seq.source,
+                        extra=dict(seq.extra))
+    raise ValueError(f"{what}: cannot turn {n} joints into {joints}")
+
+
+def load_dataset(name: str, data_dir=None, joints: Optional[int] = None, **options) -> List[Sequence]:
+    """Dispatch to the loader of ``name`` (one of DATASETS); ``joints`` None = native."""
+    if name == "utkinect":
+        return load_utkinect(data_dir, joints=joints or 20, **options)
+    if name == "cad60":
+        return load_cad60(data_dir, joints=joints or 15, **options)
+    if name == "msr_action3d":
+        return load_msr_action3d(data_dir, joints=joints or 20, **options)
+    if name == "project":
+        return load_project(data_dir, joints=joints, **options)
+    raise ValueError(f"unknown dataset {name!r}; known: {', '.join(DATASETS)}")

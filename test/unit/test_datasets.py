@@ -98,3 +98,152 @@ def test_utkinect_bad_label_line(tmp_path):
 def test_missing_dataset_folder_is_clear(tmp_path):
     with pytest.raises(FileNotFoundError, match="dataset utkinect not found"):
         datasets.load_utkinect(tmp_path / "nowhere")
+
+
+# ---------------------------------------------------------------- CAD-60
+
+def test_cad60_slice_labels_axes_and_anatomical_sides():
+    folder = require_dataset("cad60")
+    seqs = datasets.load_cad60(folder, subjects=["s2"], activities=["talking on the phone", "still"])
+    assert sorted(s.activity for s in seqs) == ["still", "talking on the phone"]
+    phone = [s for s in seqs if s.activity == "talking on the phone"][0]
+    assert phone.joint_model == "openni15" and phone.subject == "s2" and phone.rate_hz == 30.0
+    pos = phone.positions
+    assert np.all(pos[:, OPENNI15.index("head"), 2] > pos[:, OPENNI15.index("left_foot"), 2] + 1.0)
+    assert 1.0 < np.median(pos[:, OPENNI15.index("torso"), 0]) < 4.5  # depth in metres
+    head = pos[:, OPENNI15.index("head")]
+    # subject 2 is right-handed: after swapping NiTE's mirrored names the phone hand is "right"
+    right = np.median(np.linalg.norm(pos[:, OPENNI15.index("right_hand")] - head, axis=1))
+    left = np.median(np.linalg.norm(pos[:, OPENNI15.index("left_hand")] - head, axis=1))
+    assert right < 0.3 < left
+    # facing the sensor, the anatomical left shoulder is on the sensor's right (smaller y)
+    assert np.median(pos[:, OPENNI15.index("left_shoulder"), 1]
+                     - pos[:, OPENNI15.index("right_shoulder"), 1]) < 0
+
+
+def test_cad60_confidence_option_marks_joints_invalid():
+    folder = require_dataset("cad60")
+    (plain,) = datasets.load_cad60(folder, subjects=["s1"], activities=["working on computer"])
+    (conf,) = datasets.load_cad60(folder, subjects=["s1"], activities=["working on computer"],
+                                  use_confidence=True)
+    assert plain.valid.all() and not conf.valid.all()
+    assert np.all(conf.positions[~conf.valid] == 0)
+
+
+def _cad60_row(frame, n_values=170):
+    return ",".join([str(frame)] + ["1"] * n_values) + ","
+
+
+def _write_cad60(tmp_path, rows, frames=None, end=True):
+    seq_id = "0510160858"
+    (tmp_path / "labels_all_subjects.csv").write_text(
+        "subject,folder,sequence_id,activity,frames\n"
+        f"2,data2,{seq_id},still,{len(rows) if frames is None else frames}\n")
+    (tmp_path / f"{seq_id}.txt").write_text("\n".join(rows) + ("\nEND\n" if end else "\n"))
+    return tmp_path
+
+
+def test_cad60_synthetic_file_converts_millimetres(tmp_path):
+    (seq,) = datasets.load_cad60(_write_cad60(tmp_path, [_cad60_row(1), _cad60_row(2)]))
+    np.testing.assert_allclose(seq.positions[0, 0], [0.001, -0.001, 0.001])
+    np.testing.assert_allclose(seq.times, [0.0, 1 / 30])
+
+
+def test_cad60_corrupt_files(tmp_path):
+    with pytest.raises(DatasetError, match=r"0510160858\.txt:2: 101 values, expected 171"):
+        datasets.load_cad60(_write_cad60(tmp_path, [_cad60_row(1), _cad60_row(2, 100)]))
+    with pytest.raises(DatasetError, match=r"0510160858\.txt:2: no 'END' line: the file is truncated"):
+        datasets.load_cad60(_write_cad60(tmp_path, [_cad60_row(1), _cad60_row(2)], end=False))
+    with pytest.raises(DatasetError, match=r"2 frames, but labels_all_subjects\.csv line 2 says 5"):
+        datasets.load_cad60(_write_cad60(tmp_path, [_cad60_row(1), _cad60_row(2)], frames=5))
+    with pytest.raises(DatasetError, match=r"0510160858\.txt:2: frame number 1 does not increase"):
+        datasets.load_cad60(_write_cad60(tmp_path, [_cad60_row(1), _cad60_row(1)]))
+
+
+def test_cad60_has_no_20_joint_version(tmp_path):
+    with pytest.raises(ValueError, match="15 OpenNI joints only"):
+        datasets.load_cad60(tmp_path, joints=20)
+
+
+# ---------------------------------------------------------------- MSR-Action3D
+
+def test_msr_slice_versions_agree_and_sides_are_anatomical():
+    folder = require_dataset("msr_action3d")
+    (real,) = datasets.load_msr_action3d(folder, subjects=[1], actions=[1], file_list="all",
+                                         joints=20)[:1]
+    (screen,) = datasets.load_msr_action3d(folder, subjects=[1], actions=[1], file_list="all",
+                                           version="screen")[:1]
+    assert real.activity == "high arm wave" and real.rate_hz == 15.0 and real.subject == "s01"
+    # the screen release back-projects onto the real-world one within pixel rounding
+    assert np.abs(real.positions - screen.positions).max() < 0.02
+    pos = real.positions
+    # subjects wave their right arm (the MSR protocol): highest hand is the anatomical right
+    assert pos[:, KINECT20.index("right_hand"), 2].max() > pos[:, KINECT20.index("left_hand"), 2].max()
+    assert np.all(pos[:, KINECT20.index("head"), 2] > pos[:, KINECT20.index("left_foot"), 2] + 1.0)
+
+
+def test_msr_file_list_and_all_zero_file():
+    folder = require_dataset("msr_action3d")
+    names = datasets.msr_file_list(folder)
+    assert len(names) == 557 and "a13_s09_e02" not in names
+    positions, valid = datasets.read_msr_file(
+        folder / "real_world_skeleton3D" / "a13_s09_e02_skeleton3D.txt")
+    assert not valid.any() and np.all(positions == 0)
+    seqs = datasets.load_msr_action3d(folder, actions=[13], subjects=[9], file_list="all")
+    assert [s.extra["recording"] for s in seqs] == ["a13_s09_e01", "a13_s09_e03"]
+    as1 = datasets.load_msr_action3d(folder, action_set="AS1", subjects=[1], joints=15)
+    assert {s.extra["action_number"] for s in as1} <= {"02", "03", "05", "06", "10", "13", "18", "20"}
+    assert as1[0].joint_model == "openni15"
+
+
+def test_msr_truncated_file(tmp_path):
+    path = tmp_path / "a01_s01_e01_skeleton3D.txt"
+    path.write_text("\n".join(["0.1 0.2 2.0 1"] * 25) + "\n")
+    with pytest.raises(DatasetError, match=r"a01_s01_e01_skeleton3D\.txt:25: 25 rows is not a multiple"):
+        datasets.read_msr_file(path)
+    path.write_text("\n".join(["0.1 0.2 2.0 1"] * 19 + ["0.1 0.2"]) + "\n")
+    with pytest.raises(DatasetError, match=r"\.txt:20: 2 values, expected 4"):
+        datasets.read_msr_file(path)
+
+
+# ---------------------------------------------------------------- project format
+
+def _synthetic_sequence(n=12, joints="kinect20", label="walking", subject="p1"):
+    from assisted_living.sequence_io import Sequence
+    model = KINECT20 if joints == "kinect20" else OPENNI15
+    rng = np.random.default_rng(0)
+    pos = rng.normal(size=(n, model.n_joints, 3)) + [2.0, 0.0, 1.0]
+    return Sequence.from_sensor_positions(pos, subject=subject, activity=label, joint_model=joints)
+
+
+def test_project_loader_and_20_to_15(tmp_path):
+    from assisted_living.sequence_io import write_sequence
+    write_sequence(tmp_path / "a" / "one.alseq", _synthetic_sequence())
+    write_sequence(tmp_path / "two.alseq", _synthetic_sequence(joints="openni15", subject="p2"))
+    seqs = datasets.load_dataset("project", tmp_path)
+    assert [s.subject for s in seqs] == ["p1", "p2"]
+    assert seqs[0].extra["recording"] == "a/one.alseq"
+    mapped = datasets.load_project(tmp_path, joints=15)
+    assert {s.joint_model for s in mapped} == {"openni15"}
+    np.testing.assert_array_equal(mapped[0].positions[:, OPENNI15.index("left_foot")],
+                                  seqs[0].positions[:, KINECT20.index("left_ankle")])
+    with pytest.raises(ValueError, match="cannot turn 15 joints into 20"):
+        datasets.load_project(tmp_path, joints=20)
+
+
+def test_project_corrupt_file_names_line(tmp_path):
+    from assisted_living.sequence_io import format_sequence
+    text = format_sequence(_synthetic_sequence(n=3)).splitlines()
+    (tmp_path / "bad.alseq").write_text("\n".join(text[:-1] + [text[-1][:40]]) + "\n")
+    with pytest.raises(ValueError, match=r"bad\.alseq:\d+: .*truncated"):
+        datasets.load_project(tmp_path)
+
+
+def test_data_dir_resolution(tmp_path, monkeypatch):
+    (tmp_path / "utkinect").mkdir()
+    (tmp_path / "utkinect" / "actionLabel.txt").write_text("")
+    monkeypatch.setenv(datasets.DATA_ENV, str(tmp_path))
+    assert datasets.dataset_dir("utkinect") == tmp_path / "utkinect"
+    assert datasets.dataset_dir("utkinect", tmp_path / "utkinect") == tmp_path / "utkinect"
+    monkeypatch.delenv(datasets.DATA_ENV)
+    assert datasets.data_root().name == "datasets"
