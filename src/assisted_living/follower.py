@@ -1,0 +1,431 @@
+"""Person following (thesis section 4.5, the ``follower_kalman`` node), without ROS.
+
+* ``PersonPredictor``: a constant-velocity Kalman filter of the person's torso on the floor
+  plane (eq. 4.1-4.7, filterpy's ``KalmanFilter``) that predicts the person one second ahead.
+* ``PersonFollower``: the control law and its safety rules. It keeps ``follow_distance``
+  (2.5 m) and faces the person within ``angle_tolerance`` (+-0.2 rad); it never reverses
+  (the robot has no rear sensor): closer than 2.5 m it only turns in place; when the
+  prediction one second ahead comes within ``collision_distance`` (1 m) it runs a
+  pre-defined step-aside manoeuvre so the person can pass. It never moves on stale data:
+  tracking lost, or a newest measurement older than ``measurement_timeout``, gives zero
+  velocity at once.
+
+Positions are metres in one world-fixed frame (``odom`` by default, REP 105); the robot's
+pose in that frame turns them into ``base_link`` coordinates (x forward, y left). Times are
+seconds on one clock (ROS time in the node).
+"""
+import math
+from dataclasses import dataclass, fields
+from typing import Optional, Tuple
+
+import numpy as np
+from filterpy.common import Q_discrete_white_noise
+from filterpy.kalman import KalmanFilter
+
+from .navigation import Pose2D
+
+DISABLED = "disabled"
+HOLD = "hold"
+FACING = "facing"
+FOLLOWING = "following"
+STEP_ASIDE = "step_aside"
+MODES = (DISABLED, HOLD, FACING, FOLLOWING, STEP_ASIDE)
+
+
+def finite_difference_velocity(position, previous_position, dt: float) -> np.ndarray:
+    """Eq. 4.7, corrected: ``v(k) = (p(k) - p(k-1)) / dt``.
+
+    The thesis prints ``(x_torso(k) - x_torso(k-1)) x dt``. A velocity is a displacement
+    *divided* by the time step; multiplying gives m*s, a value that shrinks as the frame
+    rate rises (at 30 Hz a 1 m/s walk would read 0.001).
+    """
+    if not dt > 0:
+        raise ValueError(f"dt must be > 0, got {dt}")
+    return (np.asarray(position, dtype=float) - np.asarray(previous_position, dtype=float)) / dt
+
+
+class PersonPredictor:
+    """Constant-velocity Kalman filter of the torso (x, y) in a world-fixed frame.
+
+    The state is ``[x, y, vx, vy]``; the measurement is the torso position ``[x, y]``.
+
+    * eq. 4.1, ``x(k) = x(k-1) + vx(k-1) dt``: the transition ``F(dt) = [[I, dt I], [0, I]]``.
+      The thesis keeps a position-only state (its ``phi`` is the identity) and adds the
+      velocity of eq. 4.7 outside the filter; carrying the velocity in the state is the same
+      motion model written as one filter, and lets the filter smooth the velocity too.
+    * eq. 4.2, the a priori estimate ``x_e(k) = phi x_e(k-1)``: ``KalmanFilter.predict``.
+    * eq. 4.3, ``P(k) = phi P(k-1) phi^T``, plus a process noise ``Q`` (white acceleration
+      of standard deviation ``acceleration_std``). Printed without ``Q``, ``P`` decays to 0
+      and the filter would end up ignoring the measurements.
+    * eq. 4.4, ``x_e(k) = x_e(k) + K (y(k) - H x_e(k))``: ``KalmanFilter.update``. The thesis
+      writes ``K(k-1)``; the gain of the current step, eq. 4.5, is the correct one.
+    * eq. 4.5, ``K = P H^T (H P H^T + R)^-1``: the thesis's ``P (P + R)^-1`` once ``H = [I 0]``
+      picks the position out of the state; ``R = measurement_std^2 I``.
+    * eq. 4.6, the Joseph form ``P = (I - KH) P (I - KH)^T + K R K^T``: exactly what
+      filterpy's ``KalmanFilter.update`` computes.
+    * eq. 4.7 (corrected, ``finite_difference_velocity``): the velocity from the first two
+      measurements initialises the state; from then on the filter estimates it.
+
+    A measurement more than ``max_gap`` s after the previous one restarts the filter (the
+    person may have done anything meanwhile); one not newer than the previous is ignored.
+    """
+
+    def __init__(self, measurement_std: float = 0.05, acceleration_std: float = 0.5,
+                 max_gap: float = 1.0):
+        if not (measurement_std > 0 and acceleration_std > 0 and max_gap > 0):
+            raise ValueError("measurement_std, acceleration_std and max_gap must be > 0, got "
+                             f"{measurement_std}, {acceleration_std}, {max_gap}")
+        self.measurement_std = measurement_std
+        self.acceleration_std = acceleration_std
+        self.max_gap = max_gap
+        self.reset()
+
+    def reset(self) -> None:
+        self.kf = KalmanFilter(dim_x=4, dim_z=2)
+        self.kf.H = np.hstack([np.eye(2), np.zeros((2, 2))])
+        self.kf.R = np.eye(2) * self.measurement_std ** 2
+        self.last_time: Optional[float] = None
+        self.n_updates = 0
+        self._first_position = None
+
+    @property
+    def initialized(self) -> bool:
+        """True once the filter holds a position (one measurement or more)."""
+        return self.n_updates > 0
+
+    @staticmethod
+    def transition(dt: float) -> np.ndarray:
+        """Eq. 4.1 as a matrix: position += velocity * dt, velocity constant."""
+        F = np.eye(4)
+        F[0, 2] = F[1, 3] = dt
+        return F
+
+    def update(self, t: float, x: float, y: float) -> bool:
+        """Add one torso measurement; False (and no change) when it is ignored."""
+        if not (math.isfinite(t) and math.isfinite(x) and math.isfinite(y)):
+            return False
+        z = np.array([x, y], dtype=float)
+        if self.last_time is not None:
+            dt = t - self.last_time
+            if dt <= 0:
+                return False
+            if dt > self.max_gap:
+                self.reset()
+        r = self.measurement_std ** 2
+        if self.n_updates == 0:
+            self.kf.x = np.array([x, y, 0.0, 0.0])
+            # Velocity unknown: a person walks at up to ~2 m/s.
+            self.kf.P = np.diag([r, r, 4.0, 4.0])
+            self._first_position = z
+        elif self.n_updates == 1:
+            dt = t - self.last_time
+            velocity = finite_difference_velocity(z, self._first_position, dt)   # eq. 4.7
+            self.kf.x = np.concatenate([z, velocity])
+            # Two-point initialisation: var(v) = 2 r / dt^2, cov(p, v) = r / dt.
+            P = np.zeros((4, 4))
+            for i in range(2):
+                P[i, i] = r
+                P[i, i + 2] = P[i + 2, i] = r / dt
+                P[i + 2, i + 2] = 2.0 * r / dt ** 2
+            self.kf.P = P
+        else:
+            dt = t - self.last_time
+            self.kf.F = self.transition(dt)
+            self.kf.Q = Q_discrete_white_noise(dim=2, dt=dt, var=self.acceleration_std ** 2,
+                                               block_size=2, order_by_dim=False)
+            self.kf.predict()        # eq. 4.2, 4.3
+            self.kf.update(z)        # eq. 4.4, 4.5, 4.6
+        self.last_time = t
+        self.n_updates += 1
+        return True
+
+    @property
+    def position(self) -> np.ndarray:
+        return self.kf.x[:2].copy()
+
+    @property
+    def velocity(self) -> np.ndarray:
+        return self.kf.x[2:].copy()
+
+    @property
+    def velocity_std(self) -> float:
+        """The larger standard deviation of the velocity estimate (m/s)."""
+        return float(math.sqrt(max(self.kf.P[2, 2], self.kf.P[3, 3])))
+
+    def position_at(self, t: float) -> np.ndarray:
+        """The person's position predicted at time ``t`` (eq. 4.1 from the last estimate)."""
+        if not self.initialized:
+            raise RuntimeError("no measurement yet")
+        return self.position + self.velocity * (t - self.last_time)
+
+
+@dataclass(frozen=True)
+class FollowerParams:
+    """Parameters of the follower (config/follower.yaml); SI units."""
+
+    follow_distance: float = 2.5        # m, distance kept to the person (thesis)
+    distance_tolerance: float = 0.1     # m, dead band of the distance loop beyond follow_distance
+    angle_tolerance: float = 0.2        # rad, orientation margin (thesis: +-0.2 rad)
+    collision_distance: float = 1.0     # m, predicted distance that triggers the step aside
+    prediction_horizon: float = 1.0     # s, how far ahead the person is predicted (thesis)
+    linear_gain: float = 0.8            # 1/s, forward speed per metre of distance error
+    angular_gain: float = 1.5           # 1/s, turn rate per radian of bearing
+    velocity_feedforward: bool = True   # add the person's speed along the robot's heading
+    turn_before_drive_angle: float = 0.8  # rad, beyond this bearing the robot only turns
+    max_linear_speed: float = 0.5       # m/s
+    max_angular_speed: float = 1.0      # rad/s
+    max_linear_accel: float = 0.5       # m/s^2
+    max_angular_accel: float = 2.0      # rad/s^2
+    measurement_timeout: float = 0.5    # s, older newest measurement = stale: stop
+    measurement_std: float = 0.05       # m, torso measurement noise (R)
+    acceleration_std: float = 0.5       # m/s^2, person's white acceleration (Q)
+    max_gap: float = 1.0                # s, a longer gap restarts the filter
+    max_velocity_std: float = 0.3       # m/s, velocity trusted (prediction, feed-forward) below
+    step_aside_angle: float = 1.2       # rad, turn of the step-aside manoeuvre
+    step_aside_distance: float = 0.6    # m, forward drive of the step-aside manoeuvre
+    step_aside_linear_speed: float = 0.3   # m/s
+    step_aside_angular_speed: float = 0.8  # rad/s
+
+    def __post_init__(self):
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.type in (bool, "bool"):
+                if not isinstance(value, bool):
+                    raise ValueError(f"follower parameter {f.name} must be true or false, got {value!r}")
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"follower parameter {f.name} must be a finite number, got {value!r}")
+            if value < 0 or (value == 0 and f.name not in ("distance_tolerance", "angle_tolerance")):
+                raise ValueError(f"follower parameter {f.name} must be > 0, got {value!r}")
+        if self.collision_distance >= self.follow_distance:
+            raise ValueError(f"collision_distance ({self.collision_distance}) must be below "
+                             f"follow_distance ({self.follow_distance})")
+        if self.step_aside_linear_speed > self.max_linear_speed or \
+                self.step_aside_angular_speed > self.max_angular_speed:
+            raise ValueError("step-aside speeds must not exceed max_linear_speed / max_angular_speed")
+
+    @classmethod
+    def from_dict(cls, values: dict) -> "FollowerParams":
+        """Params from a dict (e.g. rospy.get_param('~')); unknown keys are an error."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"unknown follower parameter(s) {unknown}; known: {sorted(known)}")
+        return cls(**values)
+
+
+@dataclass(frozen=True)
+class FollowerCommand:
+    """One control output: velocities in base_link (m/s, rad/s), the mode and why.
+
+    ``goal`` (FOLLOWING only) is the pose ``follow_distance`` short of the person, facing
+    them, for the move_base output."""
+
+    linear: float
+    angular: float
+    mode: str
+    reason: str
+    goal: Optional[Pose2D] = None
+
+    @property
+    def is_stop(self) -> bool:
+        return self.linear == 0.0 and self.angular == 0.0
+
+
+class StepAsideManoeuvre:
+    """The pre-defined step aside: turn ``angle`` away from the person, then drive forward.
+
+    Forward only (no rear sensor). ``direction`` is +1 to turn left, -1 to turn right.
+    Segments are timed from their nominal speeds."""
+
+    def __init__(self, params: FollowerParams, direction: int, start: float):
+        self.direction = 1 if direction >= 0 else -1
+        self.start = start
+        self.turn_time = params.step_aside_angle / params.step_aside_angular_speed
+        self.drive_time = params.step_aside_distance / params.step_aside_linear_speed
+        self._w = params.step_aside_angular_speed
+        self._v = params.step_aside_linear_speed
+
+    @property
+    def duration(self) -> float:
+        return self.turn_time + self.drive_time
+
+    def command(self, t: float) -> Optional[Tuple[float, float]]:
+        """(v, w) at time t, or None once the manoeuvre is over."""
+        elapsed = t - self.start
+        if elapsed < self.turn_time:
+            return 0.0, self.direction * self._w
+        if elapsed < self.duration:
+            return self._v, 0.0
+        return None
+
+
+def approach_goal(person_xy, robot: Pose2D, follow_distance: float) -> Optional[Pose2D]:
+    """The pose ``follow_distance`` short of the person on the robot-person line, facing the
+    person (the move_base output); None when the robot is already that close."""
+    px, py = float(person_xy[0]), float(person_xy[1])
+    distance = robot.distance_to(px, py)
+    if distance <= follow_distance:
+        return None
+    ux, uy = (px - robot.x) / distance, (py - robot.y) / distance
+    return Pose2D(px - follow_distance * ux, py - follow_distance * uy, math.atan2(uy, ux))
+
+
+class PersonFollower:
+    """The follower's state and control law (thesis section 4.5).
+
+    Feed it ``on_tracking`` (tracking state) and ``on_measurement`` (torso in the fixed
+    frame, stamped with its sensor time), then call ``command(now, robot_pose)`` at the
+    control rate. Order of the rules in ``command``:
+
+    1. disabled -> zero (``disabled``);
+    2. tracking LOST, no measurement yet, newest measurement older than
+       ``measurement_timeout`` (or from the future by more), or robot pose unknown -> zero at
+       once, no ramp, and any step aside is aborted (``hold``): never move on stale data;
+    3. a step aside in progress continues (``step_aside``);
+    4. the person predicted ``prediction_horizon`` s ahead within ``collision_distance`` of
+       the robot -> a step aside starts, turning away from the side the person is on;
+    5. farther than ``follow_distance``: drive forward (proportional to the distance error
+       past the dead band, plus the person's own speed along the robot's heading), slowed
+       by the bearing and zero beyond ``turn_before_drive_angle`` (``following``);
+       closer: forward speed zero, never negative (``facing``);
+       in both, turn towards the person when the bearing leaves +-``angle_tolerance`` and
+       keep turning until it is within half of it.
+    Velocity and acceleration limits apply to every moving command.
+    """
+
+    def __init__(self, params: FollowerParams = FollowerParams()):
+        self.params = params
+        self.predictor = PersonPredictor(params.measurement_std, params.acceleration_std,
+                                         params.max_gap)
+        self.enabled = False
+        self.tracking: Optional[bool] = None     # None: no tracking state heard yet
+        self.user_id: Optional[int] = None
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the person, the manoeuvre and the command history."""
+        self.predictor.reset()
+        self._manoeuvre: Optional[StepAsideManoeuvre] = None
+        self._turning = False
+        self._last_linear = 0.0
+        self._last_angular = 0.0
+        self._last_time: Optional[float] = None
+
+    def enable(self) -> None:
+        if not self.enabled:
+            self.reset()
+        self.enabled = True
+
+    def disable(self) -> None:
+        self.enabled = False
+        self.reset()
+
+    def on_tracking(self, tracked: bool, user_id: Optional[int] = None) -> None:
+        """A tracking state: LOST stops everything; a new user restarts the filter."""
+        self.tracking = bool(tracked)
+        if not tracked:
+            self._manoeuvre = None
+            return
+        self._set_user(user_id)
+
+    def _set_user(self, user_id: Optional[int]) -> None:
+        if user_id is not None and user_id != self.user_id:
+            if self.user_id is not None:
+                self.reset()
+            self.user_id = user_id
+
+    def on_measurement(self, t: float, x: float, y: float, user_id: Optional[int] = None) -> bool:
+        """A torso measurement in the fixed frame; False when ignored (NaN, not newer)."""
+        self._set_user(user_id)
+        return self.predictor.update(t, x, y)
+
+    def _stop(self, now: float, mode: str, reason: str) -> FollowerCommand:
+        self._manoeuvre = None
+        self._turning = False
+        self._last_linear = self._last_angular = 0.0
+        self._last_time = now
+        return FollowerCommand(0.0, 0.0, mode, reason)
+
+    def _limited(self, now: float, linear: float, angular: float, mode: str, reason: str,
+                 goal: Optional[Pose2D] = None) -> FollowerCommand:
+        p = self.params
+        dt = 0.0 if self._last_time is None else min(max(now - self._last_time, 0.0), 0.2)
+        linear = float(np.clip(linear, 0.0, p.max_linear_speed))
+        angular = float(np.clip(angular, -p.max_angular_speed, p.max_angular_speed))
+        dv, dw = p.max_linear_accel * dt, p.max_angular_accel * dt
+        linear = float(np.clip(linear, self._last_linear - dv, self._last_linear + dv))
+        angular = float(np.clip(angular, self._last_angular - dw, self._last_angular + dw))
+        linear = max(linear, 0.0)
+        self._last_linear, self._last_angular, self._last_time = linear, angular, now
+        return FollowerCommand(linear, angular, mode, reason, goal)
+
+    def stale_reason(self, now: float) -> Optional[str]:
+        """Why the person data cannot be used now, or None when it can."""
+        if self.tracking is False:
+            return "tracking lost"
+        if not self.predictor.initialized:
+            return "no person measurement yet"
+        age = now - self.predictor.last_time
+        timeout = self.params.measurement_timeout
+        if age > timeout:
+            return f"stale: newest torso measurement is {age:.2f} s old (timeout {timeout:.2f} s)"
+        if age < -timeout:
+            return f"newest torso measurement is stamped {-age:.2f} s in the future"
+        return None
+
+    def command(self, now: float, robot: Optional[Pose2D]) -> FollowerCommand:
+        p = self.params
+        if not self.enabled:
+            return self._stop(now, DISABLED, "disabled")
+        reason = self.stale_reason(now)
+        if reason is None and robot is None:
+            reason = "robot pose unknown"
+        if reason is not None:
+            return self._stop(now, HOLD, reason)
+
+        if self._manoeuvre is not None:
+            step = self._manoeuvre.command(now)
+            if step is not None:
+                return self._limited(now, step[0], step[1], STEP_ASIDE, "stepping aside")
+            self._manoeuvre = None
+
+        person = self.predictor.position_at(now)
+        local_x, local_y = robot.to_local(*person)
+        velocity_trusted = self.predictor.velocity_std <= p.max_velocity_std
+        if velocity_trusted:
+            ahead = self.predictor.position_at(now + p.prediction_horizon)
+            ahead_x, ahead_y = robot.to_local(*ahead)
+            predicted_distance = math.hypot(ahead_x, ahead_y)
+            if predicted_distance < p.collision_distance:
+                direction = -1 if local_y >= 0 else 1       # turn away from the person's side
+                self._manoeuvre = StepAsideManoeuvre(p, direction, now)
+                v, w = self._manoeuvre.command(now)
+                return self._limited(now, v, w, STEP_ASIDE,
+                                     f"person predicted {predicted_distance:.2f} m away in "
+                                     f"{p.prediction_horizon:.1f} s")
+
+        distance = math.hypot(local_x, local_y)
+        bearing = math.atan2(local_y, local_x)
+        if abs(bearing) > p.angle_tolerance:
+            self._turning = True
+        elif abs(bearing) <= 0.5 * p.angle_tolerance:
+            self._turning = False
+        angular = p.angular_gain * bearing if self._turning else 0.0
+
+        error = distance - p.follow_distance
+        if error <= 0.0:
+            return self._limited(now, 0.0, angular, FACING,
+                                 f"person {distance:.2f} m away (inside {p.follow_distance} m): "
+                                 "turning only")
+        linear = p.linear_gain * max(0.0, error - p.distance_tolerance)
+        if p.velocity_feedforward and velocity_trusted:
+            vx, vy = self.predictor.velocity
+            linear += max(0.0, vx * math.cos(robot.yaw) + vy * math.sin(robot.yaw))
+        if abs(bearing) > p.turn_before_drive_angle:
+            linear = 0.0
+        else:
+            linear *= max(0.0, math.cos(bearing))
+        goal = approach_goal(person, robot, p.follow_distance)
+        return self._limited(now, linear, angular, FOLLOWING,
+                             f"person {distance:.2f} m away, bearing {bearing:+.2f} rad", goal)

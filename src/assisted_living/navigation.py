@@ -1,0 +1,244 @@
+"""Random exploration goals (thesis section 4.3, the ``simple_navigation_goals`` node).
+
+The thesis's robot "randomly navigates until a person is detected": it sends a random goal
+(x, y and yaw) to move_base every five seconds and stops once a skeleton is tracked. This
+module holds that behaviour without ROS:
+
+* planar geometry shared by the navigation side (``Pose2D``, angle helpers, quaternions);
+* ``RoomBounds`` and ``FreeCells`` (the free cells of an occupancy grid) where goals may lie;
+* ``RandomGoalGenerator``: a random (x, y, yaw) inside the room / on a free cell;
+* ``ExplorationScheduler``: when to send a goal, when to cancel (person tracked) and when
+  to resume (person lost for a while).
+
+Frames follow REP 105: goals are in a world-fixed frame (``map`` when a map exists, else
+``odom``); yaw is about z, counter-clockwise from x, in radians.
+"""
+import math
+from dataclasses import dataclass
+from typing import Optional, Sequence as SequenceType, Tuple
+
+import numpy as np
+
+
+def wrap_angle(angle: float) -> float:
+    """The angle in [-pi, pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def yaw_from_quaternion(x: float, y: float, z: float, w: float) -> float:
+    """Yaw (rotation about z) of a quaternion, in radians."""
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def quaternion_from_yaw(yaw: float) -> Tuple[float, float, float, float]:
+    """(x, y, z, w) of a pure rotation by ``yaw`` about z."""
+    return 0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0)
+
+
+@dataclass(frozen=True)
+class Pose2D:
+    """A planar pose: position (m) and heading ``yaw`` (rad) in some fixed frame."""
+
+    x: float
+    y: float
+    yaw: float
+
+    def to_local(self, x: float, y: float) -> Tuple[float, float]:
+        """A point of the fixed frame in this pose's frame (x forward, y left)."""
+        dx, dy = x - self.x, y - self.y
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return c * dx + s * dy, -s * dx + c * dy
+
+    def to_world(self, x: float, y: float) -> Tuple[float, float]:
+        """A point of this pose's frame in the fixed frame."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return self.x + c * x - s * y, self.y + s * x + c * y
+
+    def distance_to(self, x: float, y: float) -> float:
+        return math.hypot(x - self.x, y - self.y)
+
+
+@dataclass(frozen=True)
+class RoomBounds:
+    """An axis-aligned rectangle of the goal frame where the robot may go (metres)."""
+
+    x_min: float
+    x_max: float
+    y_min: float
+    y_max: float
+
+    def __post_init__(self):
+        values = (self.x_min, self.x_max, self.y_min, self.y_max)
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError(f"room bounds must be finite, got {values}")
+        if not (self.x_min < self.x_max and self.y_min < self.y_max):
+            raise ValueError(f"room bounds need x_min < x_max and y_min < y_max, got {values}")
+
+    def contains(self, x: float, y: float, margin: float = 0.0) -> bool:
+        return (self.x_min + margin <= x <= self.x_max - margin
+                and self.y_min + margin <= y <= self.y_max - margin)
+
+    def shrunk(self, margin: float) -> "RoomBounds":
+        """The bounds moved inwards by ``margin``; a clear error if nothing is left."""
+        try:
+            return RoomBounds(self.x_min + margin, self.x_max - margin,
+                              self.y_min + margin, self.y_max - margin)
+        except ValueError:
+            raise ValueError(f"a margin of {margin} m leaves no room inside {self}") from None
+
+    @classmethod
+    def from_dict(cls, values: dict) -> "RoomBounds":
+        try:
+            return cls(*(float(values[k]) for k in ("x_min", "x_max", "y_min", "y_max")))
+        except KeyError as exc:
+            raise ValueError(f"room bounds need x_min, x_max, y_min, y_max; missing {exc}") from None
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"bad room bounds {values!r}: {exc}") from None
+
+
+class FreeCells:
+    """Centres of the free cells of an occupancy grid, more than ``clearance`` from obstacles.
+
+    ``data`` is nav_msgs/OccupancyGrid's row-major int8 list (-1 unknown, 0..100 occupancy);
+    a cell is free when 0 <= value <= ``free_threshold``. Unknown cells count as obstacles.
+    The grid origin is the pose of cell (0, 0)'s corner, as in OccupancyGrid.info.origin.
+    """
+
+    def __init__(self, data: SequenceType[int], width: int, height: int, resolution: float,
+                 origin: Pose2D = Pose2D(0.0, 0.0, 0.0), free_threshold: int = 20,
+                 clearance: float = 0.0):
+        from scipy.ndimage import distance_transform_edt
+
+        if width <= 0 or height <= 0 or not resolution > 0:
+            raise ValueError(f"bad grid geometry: {width}x{height} cells of {resolution} m")
+        grid = np.asarray(data, dtype=np.int16)
+        if grid.size != width * height:
+            raise ValueError(f"grid has {grid.size} cells, expected {width}x{height}")
+        free = ((grid >= 0) & (grid <= free_threshold)).reshape(height, width)
+        # Distance (m) from each free cell's centre to the nearest edge of a non-free cell
+        # (or of the grid): centre-to-centre distance minus half a cell.
+        padded = np.pad(free, 1, constant_values=False)
+        distance = distance_transform_edt(padded)[1:-1, 1:-1] * resolution - 0.5 * resolution
+        rows, cols = np.nonzero(free & (distance > clearance + 1e-9))
+        local_x = (cols + 0.5) * resolution
+        local_y = (rows + 0.5) * resolution
+        c, s = math.cos(origin.yaw), math.sin(origin.yaw)
+        self.centres = np.column_stack([origin.x + c * local_x - s * local_y,
+                                        origin.y + s * local_x + c * local_y])
+        self.resolution = float(resolution)
+
+    def __len__(self) -> int:
+        return len(self.centres)
+
+
+class RandomGoalGenerator:
+    """Random exploration goals (x, y, yaw), thesis section 4.3.
+
+    Goals are uniform inside ``bounds`` shrunk by ``margin`` (or uniform over ``free_cells``
+    inside those bounds when a map is given), with a uniform yaw, and at least
+    ``min_distance`` from the robot when its position is known, so each goal makes it move.
+    """
+
+    def __init__(self, bounds: RoomBounds, margin: float = 0.3, min_distance: float = 0.5,
+                 free_cells: Optional[FreeCells] = None, max_attempts: int = 200,
+                 seed: Optional[int] = None):
+        if margin < 0 or min_distance < 0:
+            raise ValueError(f"margin and min_distance must be >= 0, got {margin}, {min_distance}")
+        self.bounds = bounds
+        self.margin = margin
+        self.min_distance = min_distance
+        self.max_attempts = max_attempts
+        self._inner = bounds.shrunk(margin)
+        self._rng = np.random.default_rng(seed)
+        self._candidates = None
+        if free_cells is not None:
+            self.set_free_cells(free_cells)
+
+    def set_free_cells(self, free_cells: Optional[FreeCells]) -> None:
+        """Restrict goals to these free cells (None: the whole room)."""
+        if free_cells is None:
+            self._candidates = None
+            return
+        inside = np.array([self._inner.contains(x, y) for x, y in free_cells.centres], dtype=bool)
+        candidates = free_cells.centres[inside] if len(free_cells) else np.empty((0, 2))
+        if len(candidates) == 0:
+            raise ValueError("the map has no free cell inside the room bounds")
+        self._candidates = candidates
+        self._cell = free_cells.resolution
+
+    def _draw_xy(self) -> Tuple[float, float]:
+        if self._candidates is None:
+            b = self._inner
+            return float(self._rng.uniform(b.x_min, b.x_max)), float(self._rng.uniform(b.y_min, b.y_max))
+        x, y = self._candidates[self._rng.integers(len(self._candidates))]
+        # Jitter within the cell so goals are not quantised to cell centres.
+        half = 0.5 * self._cell
+        return (float(np.clip(x + self._rng.uniform(-half, half), self._inner.x_min, self._inner.x_max)),
+                float(np.clip(y + self._rng.uniform(-half, half), self._inner.y_min, self._inner.y_max)))
+
+    def sample(self, robot: Optional[Pose2D] = None) -> Pose2D:
+        """One goal; raises RuntimeError if no goal far enough from the robot is found."""
+        for _ in range(self.max_attempts):
+            x, y = self._draw_xy()
+            if robot is None or robot.distance_to(x, y) >= self.min_distance:
+                return Pose2D(x, y, float(self._rng.uniform(-math.pi, math.pi)))
+        raise RuntimeError(f"no goal at least {self.min_distance} m from the robot at "
+                           f"({robot.x:.2f}, {robot.y:.2f}) after {self.max_attempts} draws")
+
+
+class ExplorationScheduler:
+    """When ``simple_navigation_goals`` sends, cancels and resumes (thesis section 4.3).
+
+    States: ``exploring`` (a new random goal every ``goal_period`` s, the first at once),
+    ``person_tracked`` (a person is tracked, or the follower is active: goals are cancelled
+    and none is sent) and ``waiting_to_resume`` (the person was lost; exploring resumes
+    once they stay lost for ``resume_after_lost`` s).
+    ``step(t)`` returns ``"send"``, ``"cancel"`` or ``None``; call ``goal_sent(t)`` after
+    sending. Times are seconds on one clock.
+    """
+
+    EXPLORING = "exploring"
+    PERSON_TRACKED = "person_tracked"
+    WAITING_TO_RESUME = "waiting_to_resume"
+
+    def __init__(self, goal_period: float = 5.0, resume_after_lost: float = 5.0):
+        if not goal_period > 0:
+            raise ValueError(f"goal_period must be > 0, got {goal_period}")
+        if not resume_after_lost >= 0:
+            raise ValueError(f"resume_after_lost must be >= 0, got {resume_after_lost}")
+        self.goal_period = goal_period
+        self.resume_after_lost = resume_after_lost
+        self.reset()
+
+    def reset(self) -> None:
+        self.state = self.EXPLORING
+        self._last_goal_time = None
+        self._lost_since = None
+        self._cancel_pending = False
+
+    def on_person(self, t: float, present: bool) -> None:
+        """A person is tracked (or the follower is active) / no longer is."""
+        if present:
+            if self.state == self.EXPLORING:
+                self._cancel_pending = True
+            self.state = self.PERSON_TRACKED
+            self._lost_since = None
+        elif self.state == self.PERSON_TRACKED:
+            self.state = self.WAITING_TO_RESUME
+            self._lost_since = t
+
+    def step(self, t: float) -> Optional[str]:
+        if self.state == self.WAITING_TO_RESUME and t - self._lost_since >= self.resume_after_lost:
+            self.state = self.EXPLORING
+            self._last_goal_time = None
+        if self.state != self.EXPLORING:
+            if self._cancel_pending:
+                self._cancel_pending = False
+                return "cancel"
+            return None
+        if self._last_goal_time is None or t - self._last_goal_time >= self.goal_period:
+            return "send"
+        return None
+
+    def goal_sent(self, t: float) -> None:
+        self._last_goal_time = t

@@ -1,0 +1,316 @@
+"""The follower maths: Kalman prediction (eq. 4.1-4.7), the control law and its safety rules."""
+import math
+
+import numpy as np
+import pytest
+
+from assisted_living.follower import (DISABLED, FACING, FOLLOWING, HOLD, STEP_ASIDE,
+                                      FollowerParams, PersonFollower, PersonPredictor,
+                                      StepAsideManoeuvre, approach_goal,
+                                      finite_difference_velocity)
+from assisted_living.navigation import Pose2D
+
+RATE = 30.0
+ORIGIN = Pose2D(0.0, 0.0, 0.0)
+
+
+def walk(predictor, start, velocity, seconds, t0=0.0, noise=0.0, seed=0):
+    """Feed a person walking at constant velocity; returns the last time."""
+    rng = np.random.default_rng(seed)
+    n = int(seconds * RATE)
+    for k in range(n):
+        t = t0 + k / RATE
+        x, y = np.asarray(start) + np.asarray(velocity) * (t - t0) + rng.normal(0, noise, 2)
+        assert predictor.update(t, x, y)
+    return t0 + (n - 1) / RATE
+
+
+# ---- the Kalman filter ---------------------------------------------------------------
+
+def test_eq_4_7_divides_by_dt():
+    v = finite_difference_velocity([1.05, 2.0], [1.0, 2.1], 0.1)
+    np.testing.assert_allclose(v, [0.5, -1.0])
+    with pytest.raises(ValueError):
+        finite_difference_velocity([0, 0], [0, 0], 0.0)
+
+
+def test_transition_is_eq_4_1():
+    F = PersonPredictor.transition(0.5)
+    np.testing.assert_allclose(F @ [1.0, 2.0, 0.4, -0.2], [1.2, 1.9, 0.4, -0.2])
+
+
+def test_two_measurements_initialise_velocity_by_eq_4_7():
+    kf = PersonPredictor()
+    kf.update(0.0, 1.0, 0.0)
+    kf.update(0.1, 1.1, -0.05)
+    np.testing.assert_allclose(kf.velocity, [1.0, -0.5])
+    np.testing.assert_allclose(kf.position, [1.1, -0.05])
+
+
+def test_predicts_a_person_walking_at_constant_velocity_one_second_ahead():
+    velocity = np.array([0.6, -0.3])
+    errors, nees = [], []
+    for seed in range(20):
+        kf = PersonPredictor(measurement_std=0.03)
+        t = walk(kf, [2.0, 1.0], velocity, 4.0, noise=0.03, seed=seed)
+        truth = np.array([2.0, 1.0]) + velocity * (t + 1.0)
+        error = kf.position_at(t + 1.0) - truth
+        F = PersonPredictor.transition(1.0)
+        covariance = (F @ kf.kf.P @ F.T)[:2, :2]
+        errors.append(np.linalg.norm(error))
+        nees.append(error @ np.linalg.solve(covariance, error))
+        np.testing.assert_allclose(kf.velocity, velocity, atol=0.15)
+        assert kf.velocity_std < 0.3
+    assert np.mean(errors) < 0.1 and np.max(errors) < 0.25
+    # The filter's own one-second-ahead covariance is consistent with its errors
+    # (normalised estimation error squared near its expectation 2, not far above).
+    assert np.mean(nees) < 3.0
+
+
+def test_noise_free_walk_is_predicted_exactly():
+    kf = PersonPredictor()
+    t = walk(kf, [0.0, 0.0], [1.0, 0.5], 2.0)
+    np.testing.assert_allclose(kf.position_at(t + 1.0), [t + 1.0, 0.5 * (t + 1.0)], atol=1e-6)
+
+
+def test_nan_and_old_measurements_are_ignored():
+    kf = PersonPredictor()
+    assert kf.update(0.0, 1.0, 1.0)
+    assert not kf.update(0.1, float("nan"), 1.0)
+    assert not kf.update(0.0, 5.0, 5.0)          # not newer
+    assert not kf.update(-1.0, 5.0, 5.0)         # older
+    assert kf.n_updates == 1 and kf.last_time == 0.0
+    np.testing.assert_allclose(kf.position, [1.0, 1.0])
+
+
+def test_a_long_gap_restarts_the_filter():
+    kf = PersonPredictor(max_gap=1.0)
+    walk(kf, [0.0, 0.0], [1.0, 0.0], 1.0)
+    assert kf.update(5.0, 10.0, 10.0)
+    assert kf.n_updates == 1
+    np.testing.assert_allclose(kf.velocity, [0.0, 0.0])
+
+
+# ---- the control law -----------------------------------------------------------------
+
+def make_follower(**overrides):
+    follower = PersonFollower(FollowerParams(**overrides))
+    follower.enable()
+    follower.on_tracking(True, 1)
+    return follower
+
+
+def feed_static(follower, x, y, seconds=1.0, t0=0.0):
+    n = int(seconds * RATE)
+    for k in range(n):
+        follower.on_measurement(t0 + k / RATE, x, y, 1)
+    return t0 + (n - 1) / RATE
+
+
+def run(follower, robot, x, y, t0, seconds=2.0):
+    """Keep a static person fresh at 30 Hz and command at each frame; the last command."""
+    cmd = None
+    for k in range(1, int(seconds * RATE) + 1):
+        t = t0 + k / RATE
+        follower.on_measurement(t, x, y, 1)
+        cmd = follower.command(t, robot)
+    return cmd
+
+
+def test_far_person_ahead_drives_forward_without_turning():
+    f = make_follower()
+    cmd = run(f, ORIGIN, 4.0, 0.05, feed_static(f, 4.0, 0.05))
+    assert cmd.mode == FOLLOWING
+    assert cmd.linear > 0.3 and cmd.angular == 0.0
+    assert cmd.goal is not None and cmd.goal.x == pytest.approx(1.5, abs=0.05)
+
+
+def test_speed_is_limited_and_ramped():
+    f = make_follower(max_linear_speed=0.4, max_linear_accel=0.5)
+    t = feed_static(f, 9.0, 0.0)
+    first = f.command(t, ORIGIN)
+    f.on_measurement(t + 0.1, 9.0, 0.0, 1)
+    second = f.command(t + 0.1, ORIGIN)
+    assert first.linear == 0.0                      # no time elapsed yet: no jump
+    assert second.linear == pytest.approx(0.05)     # 0.5 m/s^2 * 0.1 s
+    assert run(f, ORIGIN, 9.0, 0.0, t + 0.1).linear == pytest.approx(0.4)
+
+
+def test_close_person_turns_in_place_and_never_reverses():
+    f = make_follower()
+    t = feed_static(f, 1.5, 1.0)                   # 1.8 m away, bearing 0.59 rad
+    for k in range(1, 31):
+        f.on_measurement(t + k / RATE, 1.5, 1.0, 1)
+        cmd = f.command(t + k / RATE, ORIGIN)
+        assert cmd.linear == 0.0 and cmd.mode == FACING
+    assert cmd.angular > 0.5
+
+
+def test_within_angle_tolerance_no_turn_and_hysteresis():
+    f = make_follower()
+    y = 2.0 * math.tan(0.15)                        # bearing 0.15 < 0.2
+    cmd = run(f, ORIGIN, 2.0, y, feed_static(f, 2.0, y))
+    assert cmd.angular == 0.0 and cmd.linear == 0.0 and cmd.mode == FACING
+    # Outside the margin it turns, and keeps turning down to half the margin.
+    f2 = make_follower()
+    y = -2.0 * math.tan(0.3)
+    t = feed_static(f2, 2.0, y)
+    assert run(f2, ORIGIN, 2.0, y, t, 1.0).angular < 0
+    # bearing now -0.15: inside the margin but still turning
+    assert run(f2, Pose2D(0.0, 0.0, -0.15), 2.0, y, t + 1.0, 1.0).angular < 0
+    # bearing -0.05, within half the margin: stops turning
+    assert run(f2, Pose2D(0.0, 0.0, -0.25), 2.0, y, t + 2.0, 1.0).angular == 0.0
+
+
+def test_large_bearing_turns_before_driving():
+    f = make_follower()
+    cmd = run(f, ORIGIN, 0.5, 4.0, feed_static(f, 0.5, 4.0))     # far, at 1.45 rad
+    assert cmd.mode == FOLLOWING and cmd.linear == 0.0 and cmd.angular > 0
+
+
+def test_person_walking_away_adds_feed_forward():
+    """Robot already at speed 0.4 behind a person walking away at 0.4 m/s, 2.55 m ahead."""
+    speeds = {}
+    for feedforward in (True, False):
+        f = make_follower(velocity_feedforward=feedforward)
+        for k in range(90):
+            t = k / RATE
+            robot = Pose2D(0.4 * t, 0.0, 0.0)
+            f.on_measurement(t, robot.x + 2.55, 0.0, 1)
+            cmd = f.command(t, robot)
+        speeds[feedforward] = cmd.linear
+    assert speeds[True] == pytest.approx(0.4, abs=0.05)
+    assert speeds[False] == pytest.approx(0.0, abs=0.01)   # inside the dead band
+
+
+def test_predicted_collision_starts_step_aside_away_from_the_person():
+    f = make_follower()
+    # Person slightly to the left, walking at 1.5 m/s towards the robot.
+    commands = []
+    for k in range(30):
+        t = k / RATE
+        f.on_measurement(t, 3.0 - 1.5 * t, 0.3, 1)
+        commands.append(f.command(t, ORIGIN))
+    modes = [c.mode for c in commands]
+    start = modes.index(STEP_ASIDE)
+    assert start > 0 and set(modes[start:]) == {STEP_ASIDE}
+    assert "predicted" in commands[start].reason      # the command that started it says why
+    for k in range(1, 16):                          # 0.5 s later, data kept fresh
+        t2 = t + k / RATE
+        f.on_measurement(t2, 3.0 - 1.5 * t2, 0.3, 1)
+        cmd = f.command(t2, ORIGIN)
+    assert cmd.mode == STEP_ASIDE and cmd.angular < -0.5 and cmd.linear == 0.0   # turns right
+
+
+def test_step_aside_manoeuvre_is_turn_then_forward():
+    p = FollowerParams()
+    m = StepAsideManoeuvre(p, direction=1, start=10.0)
+    assert m.command(10.1) == (0.0, p.step_aside_angular_speed)
+    assert m.command(10.0 + m.turn_time + 0.1) == (p.step_aside_linear_speed, 0.0)
+    assert m.command(10.0 + m.duration + 0.01) is None
+    assert m.duration == pytest.approx(p.step_aside_angle / p.step_aside_angular_speed
+                                       + p.step_aside_distance / p.step_aside_linear_speed)
+
+
+def test_standing_person_farther_than_collision_distance_does_not_trigger():
+    f = make_follower()
+    t = feed_static(f, 1.2, 0.0, seconds=2.0)
+    assert run(f, ORIGIN, 1.2, 0.0, t).mode == FACING
+
+
+def test_unconverged_velocity_does_not_trigger_step_aside():
+    f = make_follower()
+    f.on_measurement(0.0, 2.0, 0.0, 1)
+    f.on_measurement(1 / RATE, 1.9, 0.0, 1)            # a 3 m/s jump between two frames
+    assert f.predictor.velocity_std > f.params.max_velocity_std
+    assert f.command(1 / RATE, ORIGIN).mode == FACING
+
+
+# ---- safety --------------------------------------------------------------------------
+
+def test_stale_measurement_stops_at_once():
+    f = make_follower()
+    moving = run(f, ORIGIN, 5.0, 0.0, feed_static(f, 5.0, 0.0))
+    assert moving.linear > 0.3
+    t = f.predictor.last_time
+    assert f.command(t + 0.49, ORIGIN).linear > 0.3
+    stale = f.command(t + 0.51, ORIGIN)
+    assert stale.mode == HOLD and stale.is_stop and "stale" in stale.reason
+    # Fresh data again: it restarts from zero (ramped), not from the old speed.
+    f.on_measurement(t + 0.6, 5.0, 0.0, 1)
+    again = f.command(t + 0.6, ORIGIN)
+    assert again.mode == FOLLOWING
+    assert again.linear <= f.params.max_linear_accel * 0.09 + 1e-9
+
+
+def test_step_aside_is_aborted_by_stale_data():
+    f = make_follower()
+    for k in range(30):
+        t = k / RATE
+        f.on_measurement(t, 3.0 - 1.5 * t, 0.0, 1)
+    assert f.command(t, ORIGIN).mode == STEP_ASIDE
+    assert f.command(t + 0.6, ORIGIN).mode == HOLD
+    f.on_measurement(t + 3.0, 6.0, 0.0, 1)          # far away and fresh
+    assert f.command(t + 3.0, ORIGIN).mode == FOLLOWING
+
+
+def test_tracking_lost_holds_even_with_fresh_measurements():
+    f = make_follower()
+    t = feed_static(f, 5.0, 0.0)
+    f.on_tracking(False, 1)
+    cmd = f.command(t, ORIGIN)
+    assert cmd.mode == HOLD and cmd.is_stop and cmd.reason == "tracking lost"
+
+
+def test_no_data_no_pose_disabled_and_future_stamp():
+    f = make_follower()
+    assert f.command(0.0, ORIGIN).reason == "no person measurement yet"
+    t = feed_static(f, 5.0, 0.0)
+    assert f.command(t, None).reason == "robot pose unknown"
+    assert f.command(t - 1.0, ORIGIN).mode == HOLD         # stamp 1 s in the future
+    f.disable()
+    assert f.command(t, ORIGIN).mode == DISABLED
+    assert not f.predictor.initialized
+
+
+def test_nan_torso_is_ignored_and_does_not_refresh():
+    f = make_follower()
+    t = feed_static(f, 5.0, 0.0)
+    assert not f.on_measurement(t + 0.4, float("nan"), 0.0, 1)
+    assert f.command(t + 0.6, ORIGIN).mode == HOLD
+
+
+def test_new_user_restarts_the_filter():
+    f = make_follower()
+    feed_static(f, 5.0, 0.0)
+    f.on_tracking(True, 2)
+    assert not f.predictor.initialized and f.user_id == 2
+
+
+def test_control_uses_robot_pose_in_the_fixed_frame():
+    f = make_follower()
+    robot = Pose2D(6.0, 6.0, math.pi / 4)            # facing the person, 5.66 m away
+    cmd = run(f, robot, 10.0, 10.0, feed_static(f, 10.0, 10.0))
+    assert cmd.mode == FOLLOWING and cmd.angular == 0.0 and cmd.linear > 0.3
+
+
+def test_approach_goal():
+    goal = approach_goal([4.0, 0.0], ORIGIN, 2.5)
+    assert (goal.x, goal.y, goal.yaw) == pytest.approx((1.5, 0.0, 0.0))
+    goal = approach_goal([0.0, 5.0], Pose2D(0.0, 1.0, 0.0), 2.5)
+    assert (goal.x, goal.y, goal.yaw) == pytest.approx((0.0, 2.5, math.pi / 2))
+    assert approach_goal([2.0, 0.0], ORIGIN, 2.5) is None
+
+
+@pytest.mark.parametrize("bad", [dict(follow_distance=-1.0), dict(collision_distance=3.0),
+                                 dict(max_linear_speed=float("nan")), dict(velocity_feedforward=1),
+                                 dict(step_aside_linear_speed=2.0), dict(measurement_timeout=0)])
+def test_bad_params_are_rejected(bad):
+    with pytest.raises(ValueError):
+        FollowerParams(**bad)
+
+
+def test_unknown_param_is_rejected():
+    with pytest.raises(ValueError, match="unknown follower parameter"):
+        FollowerParams.from_dict({"follow_distanse": 2.0})
+    assert FollowerParams.from_dict({"follow_distance": 3.0}).follow_distance == 3.0
