@@ -1,0 +1,643 @@
+"""The reaction table and the decision-tree state machine (thesis figure 4.6), no ROS."""
+import copy
+
+import pytest
+import yaml
+
+from assisted_living import activities
+from assisted_living import reaction as rx
+from assisted_living.reaction import (ASKING, CALLING_FOR_HELP, FOLLOWING, MONITORING,
+                                      WAITING_FOR_ANSWER, WARNING, ActivityEvent, CallForHelp,
+                                      EnableFollower, Listen, Note, ReactionMachine,
+                                      ReactionTable, ReactionTableError, Say, StateChange)
+
+from conftest import REPO
+
+TABLE_PATH = REPO / "config" / "reactions.yaml"
+
+
+@pytest.fixture(scope="module")
+def raw_table():
+    with open(TABLE_PATH, encoding="utf-8") as f:
+        return yaml.safe_load(f)
+
+
+@pytest.fixture(scope="module")
+def table():
+    return ReactionTable.load(TABLE_PATH)
+
+
+def _table(raw, **changes):
+    data = copy.deepcopy(raw)
+    for dotted, value in changes.items():
+        node = data
+        *path, last = dotted.split("__")
+        for key in path:
+            node = node.setdefault(key, {})
+        node[last] = value
+    return ReactionTable.from_dict(data)
+
+
+def _of(effects, kind):
+    return [e for e in effects if isinstance(e, kind)]
+
+
+def _says(effects):
+    return [e.text for e in _of(effects, Say)]
+
+
+def ev(label, confidence=0.9, is_risk=None):
+    if is_risk is None:
+        is_risk = label in activities.RISK_ACTIVITIES
+    return ActivityEvent(label, confidence, is_risk, user_id=1,
+                         class_names=("falling down", "walking"), posteriors=(0.9, 0.1))
+
+
+class Driver:
+    """A machine plus its clock; every call returns the effects."""
+
+    def __init__(self, table, t0=100.0, open_incidents=0):
+        self.m = ReactionMachine(table)
+        self.t = t0
+        self.table = table
+        self.start_effects = self.m.start(self.t, open_incidents)
+
+    def at(self, dt):
+        self.t += dt
+        return self
+
+    def tick(self, dt=0.0):
+        return self.at(dt).m.tick(self.t)
+
+    def activity(self, label, dt=0.0, **kw):
+        return self.at(dt).m.on_activity(ev(label, **kw), self.t)
+
+    def hear(self, text, dt=0.0):
+        return self.at(dt).m.on_speech(text, self.t)
+
+    def done(self, effects_or_uid, dt=0.0, ok=True):
+        uid = effects_or_uid
+        if not isinstance(uid, int):
+            uid = _of(effects_or_uid, Say)[-1].utterance_id
+        return self.at(dt).m.on_speech_done(uid, self.t, ok)
+
+    def speaking(self, flag, dt=0.0):
+        return self.at(dt).m.on_speaking(flag, self.t)
+
+    def tracking(self, tracked, user=1, dt=0.0):
+        return self.at(dt).m.on_tracking(tracked, user, self.t)
+
+    @property
+    def state(self):
+        return self.m.state
+
+    def to_waiting(self):
+        """Fall -> question spoken -> waiting for the answer (past the echo guard)."""
+        asked = self.activity("falling down")
+        self.done(asked, dt=1.0)
+        self.at(self.table.speech.echo_guard + 0.1)
+        assert self.state == WAITING_FOR_ANSWER
+        return asked
+
+    def to_following(self):
+        self.tracking(True, user=7)
+        effects = self.hear("follow me", dt=0.1)
+        assert self.state == FOLLOWING
+        self.done(effects, dt=0.5)
+        self.at(self.table.speech.echo_guard + 0.1)
+        return effects
+
+
+# --- the table -------------------------------------------------------------------------
+
+def test_shipped_table_covers_every_thesis_activity_as_figure_4_6(table):
+    assert set(table.reactions) == set(activities.THESIS_ACTIVITIES)
+    actions = {label: r.action for label, r in table.reactions.items()}
+    assert actions == {"running": rx.WARN, "jumping": rx.WARN, "falling down": rx.ASK_FOR_HELP,
+                       "walking": rx.MONITOR, "standing still": rx.MONITOR,
+                       "working on computer": rx.MONITOR, "talking on the phone": rx.MONITOR,
+                       "sitting down": rx.MONITOR}
+    assert "not allowed" in table.reactions["running"].text
+    assert "not allowed" in table.reactions["jumping"].text
+    assert table.dialogue.question == "Do you need help?"
+
+
+@pytest.mark.parametrize("label", activities.THESIS_ACTIVITIES)
+def test_every_table_entry_in_monitoring(table, label):
+    d = Driver(table)
+    effects = d.activity(label)
+    entry = table.reactions[label]
+    if entry.action == rx.MONITOR:
+        assert effects == [] and d.state == MONITORING
+    elif entry.action == rx.WARN:
+        assert _says(effects) == [entry.text] and d.state == WARNING
+        assert Listen(False) in effects
+    else:
+        assert _says(effects) == [table.dialogue.question] and d.state == ASKING
+        assert Listen(False) in effects
+
+
+@pytest.mark.parametrize("text, intents", [
+    ("yes", {rx.YES}), ("help", {rx.YES}), ("please help me", {rx.YES}),
+    ("  Please, HELP me! ", {rx.YES}), ("no", {rx.NO, rx.STOP_FOLLOWING}),
+    ("follow me", {rx.FOLLOW}), ("stop", {rx.STOP_FOLLOWING}), ("me", set()), ("", set())])
+def test_phrases(table, text, intents):
+    assert table.intents(text) == intents
+
+
+def test_normalize_phrase():
+    assert rx.normalize_phrase(" Please,  HELP me!\n") == "please help me"
+    assert rx.normalize_phrase("don't") == "dont"
+    assert rx.normalize_phrase("123") == ""
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({"activities__runing": {"action": "monitor"}}, "did you mean 'running'"),
+    ({"activities__running": {"action": "shout"}}, "activities.running.action: must be one of"),
+    ({"activities__running": {"action": "warn"}}, "activities.running.text: must not be empty"),
+    ({"activities__running": {"action": "warn", "text": "x", "repeat_after": -1}},
+     "activities.running.repeat_after: must be >= 0"),
+    ({"activities__running": {"action": "warn", "text": "x", "repeat_afer": 3}},
+     "did you mean 'repeat_after'"),
+    ({"activities__walking": {"action": "monitor", "text": "hello"}}, "unknown key 'text'"),
+    ({"activities__walking": {"action": "monitor", "min_confidence": 1.5}},
+     "min_confidence: must be >= 0 and <= 1"),
+    ({"ask_for_help__answer_timeout": 0}, "ask_for_help.answer_timeout: must be > 0"),
+    ({"ask_for_help__answer_timeout": "10"}, "must be a finite number"),
+    ({"ask_for_help__question": ""}, "ask_for_help.question: must not be empty"),
+    ({"following__lost_timeout": float("nan")}, "following.lost_timeout: must be a finite number"),
+    ({"following__require_tracked_person": "yes"}, "must be true or false"),
+    ({"speech__timeout": -2}, "speech.timeout: must be > 0"),
+    ({"phrases__no": ["no", "yes"]}, "'yes' cannot mean both yes and no"),
+    ({"phrases__follow": ["help"]}, "cannot mean both yes and follow"),
+    ({"phrases__no": [False]}, "quote yes/no/on/off"),
+    ({"phrases__no": []}, "phrases.no: must be a non-empty list"),
+    ({"phrases__maybe": ["hm"]}, "phrases: unknown key 'maybe'"),
+    ({"unknown_activity__risk_action": "warn"}, "unknown_activity.risk_action: must be monitor or"),
+    ({"extra_labels": "brushing teeth"}, "extra_labels: must be a list"),
+    ({"version": 2}, "only version 1"),
+    ({"speeches": {}}, "did you mean 'speech'"),
+])
+def test_table_validation_errors(raw_table, changes, message):
+    with pytest.raises(ReactionTableError) as info:
+        _table(raw_table, **changes)
+    assert message in str(info.value)
+
+
+def test_table_validation_lists_every_error(raw_table):
+    with pytest.raises(ReactionTableError) as info:
+        _table(raw_table, speech__timeout=0, following__lost_timeout=-1,
+               activities__jumping={"action": "warn"})
+    text = str(info.value)
+    assert "speech.timeout" in text and "following.lost_timeout" in text and "activities.jumping" in text
+
+
+def test_table_file_errors(tmp_path):
+    with pytest.raises(ReactionTableError, match="cannot read"):
+        ReactionTable.load(tmp_path / "missing.yaml")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("activities: [unclosed\n")
+    with pytest.raises(ReactionTableError, match="not valid YAML"):
+        ReactionTable.load(bad)
+    empty = tmp_path / "empty.yaml"
+    empty.write_text("")
+    with pytest.raises(ReactionTableError, match="lists no activity"):
+        ReactionTable.load(empty)
+    scalar = tmp_path / "scalar.yaml"
+    scalar.write_text("42\n")
+    with pytest.raises(ReactionTableError, match=f"(?s){scalar}.*must be a mapping"):
+        ReactionTable.load(scalar)
+
+
+def test_extra_labels_and_unknown_labels(raw_table):
+    t = _table(raw_table, extra_labels=["brushing teeth"],
+               **{"activities__brushing teeth": {"action": "warn", "text": "Brush well."}})
+    d = Driver(t)
+    assert _says(d.activity("brushing teeth", is_risk=False)) == ["Brush well."]
+    # not listed: risk -> unknown_activity.risk_action (ask_for_help), else action (monitor)
+    d = Driver(t)
+    effects = d.activity("cooking", is_risk=False)
+    assert d.state == MONITORING and not _says(effects) and _of(effects, Note)
+    effects = d.activity("sliding", is_risk=True)
+    assert d.state == ASKING and _says(effects) == [t.dialogue.question]
+    t2 = _table(raw_table, unknown_activity={"action": "monitor", "risk_action": "monitor"})
+    d = Driver(t2)
+    d.activity("sliding", is_risk=True)
+    assert d.state == MONITORING
+
+
+def test_min_confidence_only_monitors_weak_decisions(raw_table):
+    t = _table(raw_table, **{"activities__falling down": {"action": "ask_for_help", "min_confidence": 0.6}})
+    d = Driver(t)
+    effects = d.activity("falling down", confidence=0.59)
+    assert d.state == MONITORING and "confidence 0.59 < 0.60" in _of(effects, Note)[0].text
+    d.activity("falling down", confidence=0.6)
+    assert d.state == ASKING
+
+
+def test_per_entry_question_text(raw_table):
+    t = _table(raw_table, **{"activities__falling down": {"action": "ask_for_help", "text": "Are you hurt?"}})
+    assert _says(Driver(t).activity("falling down")) == ["Are you hurt?"]
+
+
+# --- the machine: start and clock ------------------------------------------------------
+
+def test_start_disables_follower_and_listens(table):
+    d = Driver(table)
+    assert d.start_effects == [StateChange("", MONITORING, "start"), EnableFollower(False), Listen(True)]
+    assert d.state == MONITORING
+
+
+def test_start_with_open_incidents_is_calling_for_help(table):
+    d = Driver(table, open_incidents=2)
+    assert d.state == CALLING_FOR_HELP
+    assert EnableFollower(False) in d.start_effects and Listen(False) in d.start_effects
+    assert "2 unacknowledged" in _of(d.start_effects, StateChange)[-1].reason
+    d.m.on_acknowledged(1, d.t + 1)
+    assert d.state == CALLING_FOR_HELP
+    effects = d.m.on_acknowledged(0, d.t + 2)
+    assert d.state == MONITORING and Listen(True) in effects
+
+
+def test_clock_and_order_misuse(table):
+    m = ReactionMachine(table)
+    with pytest.raises(RuntimeError, match="start"):
+        m.tick(0.0)
+    m.start(10.0)
+    with pytest.raises(RuntimeError, match="twice"):
+        m.start(11.0)
+    with pytest.raises(ValueError, match="backwards"):
+        m.tick(9.0)
+    with pytest.raises(ValueError, match="not finite"):
+        m.tick(float("nan"))
+
+
+def test_deterministic(table):
+    def run():
+        d = Driver(table)
+        out = [d.activity("running"), d.speaking(True, 0.1), d.speaking(False, 2.0),
+               d.activity("falling down", 1.0), d.tick(30.0), d.hear("yes", 1.0), d.tick(40.0)]
+        return out
+    assert run() == run()
+
+
+# --- running or jumping: warnings and their rate limit ---------------------------------
+
+def test_warning_ends_when_spoken_and_is_rate_limited(table):
+    d = Driver(table)
+    running = table.reactions["running"]
+    said = d.activity("running")
+    assert d.state == WARNING and _says(said) == [running.text]
+    effects = d.done(said, dt=2.0)
+    assert d.state == MONITORING and Listen(True) in effects
+    # the same warning is not repeated within repeat_after (from when it was said)
+    assert _says(d.activity("running", dt=5.0)) == [] and d.state == MONITORING
+    d.at(running.repeat_after - 7.0 - 0.01)
+    assert _says(d.activity("running")) == []
+    assert _says(d.activity("running", dt=0.02)) == [running.text]
+
+
+def test_rate_limit_is_per_text(table):
+    d = Driver(table)
+    d.done(d.activity("running"), dt=1.0)
+    assert _says(d.activity("jumping", dt=1.0)) == [table.reactions["jumping"].text]
+
+
+def test_rate_limit_shared_by_entries_with_the_same_text(raw_table):
+    t = _table(raw_table, activities__jumping={"action": "warn", "text": "No sport here.", "repeat_after": 30},
+               activities__running={"action": "warn", "text": "No sport here.", "repeat_after": 30})
+    d = Driver(t)
+    d.done(d.activity("running"), dt=1.0)
+    assert _says(d.activity("jumping", dt=1.0)) == []
+
+
+def test_warning_ends_on_say_speaking_edges(table):
+    d = Driver(table)
+    d.activity("running")
+    d.speaking(True, dt=0.2)
+    assert d.state == WARNING
+    d.speaking(False, dt=2.0)
+    assert d.state == MONITORING
+
+
+def test_speaking_edge_from_an_earlier_utterance_does_not_end_a_later_one(table):
+    d = Driver(table)
+    d.speaking(True)              # somebody else speaks
+    d.activity("running", dt=0.5)  # asked after the rise
+    d.speaking(False, dt=0.5)
+    assert d.state == WARNING
+    d.speaking(True, dt=0.1)
+    d.speaking(False, dt=2.0)
+    assert d.state == MONITORING
+
+
+def test_warning_ends_on_speech_timeout_when_say_never_reports(table):
+    d = Driver(table)
+    d.activity("running")
+    d.tick(table.speech.timeout - 0.01)
+    assert d.state == WARNING
+    effects = d.tick(0.02)
+    assert d.state == MONITORING and "no end of speech" in _of(effects, StateChange)[0].reason
+
+
+def test_warning_ends_when_say_fails(table):
+    d = Driver(table)
+    effects = d.done(d.activity("running"), ok=False)
+    assert d.state == MONITORING and "say failed" in _of(effects, StateChange)[0].reason
+
+
+def test_fall_while_warning_is_asked_after_the_warning(table):
+    d = Driver(table)
+    said = d.activity("running")
+    effects = d.activity("falling down", dt=0.5)
+    assert d.state == WARNING and not _says(effects)
+    effects = d.done(said, dt=1.0)
+    assert d.state == ASKING and _says(effects) == [table.dialogue.question]
+
+
+def test_other_activities_while_warning_are_ignored(table):
+    d = Driver(table)
+    d.activity("running")
+    assert _says(d.activity("jumping", dt=0.5)) == [] and d.state == WARNING
+
+
+def test_empty_warning_text_cannot_hang_the_machine(table):
+    t = ReactionTable(dict(table.reactions, running=rx.Reaction("running", rx.WARN, "", 5.0)), table.phrases)
+    d = Driver(t)
+    d.activity("running")
+    assert d.state == MONITORING
+
+
+# --- falling down: the help dialogue ---------------------------------------------------
+
+def test_fall_asks_then_listens_for_the_configured_time(table):
+    d = Driver(table)
+    asked = d.activity("falling down")
+    assert d.state == ASKING and Listen(False) in asked
+    effects = d.done(asked, dt=1.5)
+    assert d.state == WAITING_FOR_ANSWER and Listen(True) in effects
+    assert d.m.status(d.t).time_left == pytest.approx(table.dialogue.answer_timeout)
+    assert d.m.status(d.t + 4).time_left == pytest.approx(table.dialogue.answer_timeout - 4)
+
+
+@pytest.mark.parametrize("answer", ["yes", "help", "please help me", "Yes please"])
+def test_yes_calls_for_help(table, answer):
+    d = Driver(table)
+    d.to_waiting()
+    effects = d.hear(answer)
+    assert d.state == CALLING_FOR_HELP
+    [call] = _of(effects, CallForHelp)
+    assert call.answer == rx.normalize_phrase(answer) and call.activity.label == "falling down"
+    assert call.activity.posteriors == (0.9, 0.1)
+    assert _says(effects) == [table.dialogue.yes_text] and Listen(False) in effects
+
+
+def test_no_keeps_monitoring_and_is_not_asked_again_at_once(table):
+    d = Driver(table)
+    d.to_waiting()
+    effects = d.hear("no")
+    assert d.state == MONITORING and not _of(effects, CallForHelp)
+    assert _says(effects) == [table.dialogue.no_text]
+    d.done(effects, dt=1.0)
+    after = table.dialogue.ask_again_after
+    effects = d.activity("falling down", dt=after - 1.0 - 0.01)
+    assert d.state == MONITORING and "not asked again" in _of(effects, Note)[0].text
+    assert _says(d.activity("falling down", dt=0.02)) == [table.dialogue.question]
+
+
+def test_silence_calls_for_help_at_the_timeout(table):
+    d = Driver(table)
+    asked = d.activity("falling down")
+    d.done(asked, dt=1.0)
+    assert d.tick(table.dialogue.answer_timeout - 0.01) == [] and d.state == WAITING_FOR_ANSWER
+    effects = d.tick(0.02)
+    assert d.state == CALLING_FOR_HELP
+    [call] = _of(effects, CallForHelp)
+    assert call.answer == "" and call.reason == f"no answer within {table.dialogue.answer_timeout:g} s"
+    assert _says(effects) == [table.dialogue.no_answer_text]
+
+
+def test_late_answer_after_the_deadline_does_not_undo_the_call(table):
+    d = Driver(table)
+    asked = d.activity("falling down")
+    d.done(asked, dt=1.0)
+    effects = d.hear("no", dt=table.dialogue.answer_timeout + 5)  # no tick ran in between
+    assert d.state == CALLING_FOR_HELP and len(_of(effects, CallForHelp)) == 1
+
+
+def test_question_that_is_never_reported_spoken_still_listens(table):
+    d = Driver(table)
+    d.activity("falling down")
+    d.tick(table.speech.timeout)
+    assert d.state == WAITING_FOR_ANSWER
+    d.tick(table.dialogue.answer_timeout)
+    assert d.state == CALLING_FOR_HELP
+
+
+def test_other_phrases_and_activities_while_waiting_are_ignored(table):
+    d = Driver(table)
+    d.to_waiting()
+    for effects in (d.hear("follow me"), d.hear("me"), d.activity("running"), d.activity("falling down")):
+        assert not _says(effects) and not _of(effects, CallForHelp)
+    assert d.state == WAITING_FOR_ANSWER
+
+
+def test_activities_and_speech_while_asking_are_ignored(table):
+    d = Driver(table)
+    d.activity("falling down")
+    assert not _says(d.activity("running", dt=0.2))
+    assert not _of(d.hear("yes", dt=0.2), CallForHelp)  # own speech: the question is being said
+    assert d.state == ASKING
+
+
+# --- the robot's own voice -------------------------------------------------------------
+
+def test_results_while_speaking_or_within_the_echo_guard_are_ignored(table):
+    d = Driver(table)
+    asked = d.activity("falling down")
+    d.done(asked, dt=1.0)
+    effects = d.hear("no", dt=table.speech.echo_guard - 0.01)
+    assert d.state == WAITING_FOR_ANSWER and "own voice" in _of(effects, Note)[0].text
+    d.speaking(True, dt=0.1)  # say reports speech (e.g. another node's utterance)
+    d.hear("yes", dt=0.5)
+    assert d.state == WAITING_FOR_ANSWER
+    d.speaking(False, dt=0.1)
+    d.hear("yes", dt=table.speech.echo_guard - 0.01)
+    assert d.state == WAITING_FOR_ANSWER
+    d.hear("yes", dt=0.02)
+    assert d.state == CALLING_FOR_HELP
+
+
+def test_own_speech_filter_can_be_disabled(raw_table):
+    t = _table(raw_table, speech__ignore_own_speech=False)
+    d = Driver(t)
+    d.done(d.activity("falling down"), dt=1.0)
+    d.speaking(True)
+    d.hear("yes")
+    assert d.state == CALLING_FOR_HELP
+
+
+# --- calling for help ------------------------------------------------------------------
+
+def test_calling_for_help_holds_until_every_incident_is_acknowledged(table):
+    d = Driver(table)
+    d.to_waiting()
+    d.hear("yes")
+    for effects in (d.activity("falling down", dt=1.0), d.activity("running"), d.hear("follow me", dt=5.0),
+                    d.tick(600.0)):
+        assert not _says(effects) and not _of(effects, CallForHelp) and not _of(effects, EnableFollower)
+    assert d.state == CALLING_FOR_HELP
+    effects = d.m.on_acknowledged(0, d.t + 1)
+    assert d.state == MONITORING and Listen(True) in effects
+    assert d.m.on_acknowledged(0, d.t + 2) == []
+
+
+# --- following -------------------------------------------------------------------------
+
+def test_follow_me_enables_the_follower(table):
+    d = Driver(table)
+    d.tracking(True, user=7)
+    effects = d.hear("follow me", dt=0.1)
+    assert d.state == FOLLOWING and EnableFollower(True) in effects
+    assert _says(effects) == [table.following.start_text]
+    assert d.m.status(d.t).following_user == 7
+
+
+def test_follow_me_with_nobody_tracked_is_refused(table):
+    d = Driver(table)
+    effects = d.hear("follow me")
+    assert d.state == MONITORING and _says(effects) == [table.following.cannot_follow_text]
+    assert not _of(effects, EnableFollower)
+    d.tracking(True, user=3, dt=20.0)
+    d.hear("follow me", dt=table.following.tracking_stale_after)  # stale tracking
+    assert d.state == MONITORING
+
+
+def test_follow_me_without_requiring_a_tracked_person(raw_table):
+    t = _table(raw_table, following__require_tracked_person=False)
+    d = Driver(t)
+    assert EnableFollower(True) in d.hear("follow me") and d.state == FOLLOWING
+    d.tick(t.following.lost_timeout - 0.1)
+    d.tracking(True, user=4)  # any user counts as the person
+    d.tick(t.following.lost_timeout)
+    assert d.state == FOLLOWING
+    d.tick(t.following.tracking_stale_after)  # silent since the tracking message
+    assert d.state == MONITORING
+
+
+@pytest.mark.parametrize("phrase", ["no", "stop"])
+def test_stop_phrases_end_following(table, phrase):
+    d = Driver(table)
+    d.to_following()
+    effects = d.hear(phrase)
+    assert d.state == MONITORING and EnableFollower(False) in effects
+    assert _says(effects) == [table.following.stop_text]
+
+
+def test_following_ends_when_the_person_is_lost_for_lost_timeout(table):
+    d = Driver(table)
+    d.to_following()
+    d.tracking(False)
+    lost = table.following.lost_timeout
+    d.tick(lost - 0.01)
+    d.tracking(False)
+    assert d.state == FOLLOWING
+    assert d.m.status(d.t).time_left == pytest.approx(0.01)
+    effects = d.tick(0.02)
+    assert d.state == MONITORING and EnableFollower(False) in effects
+    assert _says(effects) == [table.following.lost_text]
+    assert f"person lost for {lost:g} s" in _of(effects, StateChange)[0].reason
+
+
+def test_person_found_again_before_the_timeout_keeps_following(table):
+    d = Driver(table)
+    d.to_following()
+    d.tracking(False)
+    d.tracking(True, user=7, dt=table.following.lost_timeout - 0.5)
+    for _ in range(10):  # tracked at 1 Hz: never lost
+        d.tracking(True, user=7, dt=1.0)
+    assert d.state == FOLLOWING
+
+
+def test_another_user_counts_as_the_person_lost(table):
+    d = Driver(table)
+    d.to_following()
+    for _ in range(int(table.following.lost_timeout) + 1):
+        d.tracking(True, user=8, dt=1.0)
+    assert d.state == MONITORING
+
+
+def test_silent_tracking_counts_as_lost_after_stale_after(table):
+    d = Driver(table)
+    d.tracking(True, user=7)
+    last_tracked = d.t
+    d.hear("follow me", dt=0.1)
+    f = table.following
+    end = last_tracked + f.tracking_stale_after + f.lost_timeout
+    d.tick(end - 0.01 - d.t)  # one late tick: the lost time counts from when it went stale
+    assert d.state == FOLLOWING
+    d.tick(0.02)
+    assert d.state == MONITORING
+
+
+def test_warning_while_following_keeps_following(table):
+    d = Driver(table)
+    d.to_following()
+    effects = d.activity("running")
+    assert d.state == FOLLOWING and _says(effects) == [table.reactions["running"].text]
+    assert not _of(effects, EnableFollower)
+    assert _says(d.activity("running", dt=1.0)) == []  # still rate-limited
+
+
+def test_fall_while_following_stops_the_follower_and_asks(table):
+    d = Driver(table)
+    d.to_following()
+    effects = d.activity("falling down")
+    assert d.state == ASKING and EnableFollower(False) in effects
+    assert _says(effects) == [table.dialogue.question]
+
+
+def test_follower_failure_ends_following(table):
+    d = Driver(table)
+    d.to_following()
+    effects = d.m.on_follower_result(True, False, d.t)
+    assert d.state == MONITORING and EnableFollower(False) in effects
+    assert _says(effects) == [table.following.failed_text]
+    effects = d.m.on_follower_result(False, False, d.t)
+    assert _of(effects, Note) and d.state == MONITORING
+
+
+def test_follow_me_is_only_heard_while_monitoring(table):
+    d = Driver(table)
+    d.tracking(True, user=7)
+    d.activity("running")
+    assert d.hear("follow me", dt=1.0)[0].text.endswith("should be off: ignored")  # warning
+    d.tick(table.speech.timeout)  # the warning timed out: monitoring
+    d.tracking(True, user=7)
+    d.hear("follow me", dt=1.0)
+    assert d.state == FOLLOWING
+    d2 = Driver(table)
+    d2.tracking(True, user=7)
+    d2.to_waiting()
+    d2.hear("follow me")
+    assert d2.state == WAITING_FOR_ANSWER
+
+
+def test_follow_me_while_already_following_is_ignored(table):
+    d = Driver(table)
+    d.to_following()
+    assert d.hear("follow me") == [Note("debug", "heard 'follow me': nothing to do in state following")]
+
+
+# --- listening -------------------------------------------------------------------------
+
+def test_recogniser_only_during_the_question_without_listen_while_monitoring(raw_table):
+    t = _table(raw_table, speech__listen_while_monitoring=False)
+    d = Driver(t)
+    assert Listen(False) in d.start_effects
+    asked = d.activity("falling down")
+    assert not _of(asked, Listen)
+    assert Listen(True) in d.done(asked, dt=1.0)
+    assert Listen(False) in d.hear("no", dt=1.0)
+    effects = d.hear("follow me", dt=5.0)
+    assert d.state == MONITORING and not _says(effects) and "should be off" in effects[0].text
