@@ -1,0 +1,84 @@
+"""Moving average (eq. 3.8) and min-max normalisation (eq. 3.9)."""
+import numpy as np
+import pytest
+
+from assisted_living.preprocessing import MinMaxNormalizer, moving_average
+
+
+def test_moving_average_interior_is_the_centred_mean():
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(40, 3))
+    out = moving_average(x, span=11)
+    for i in range(5, 35):
+        np.testing.assert_allclose(out[i], x[i - 5:i + 6].mean(axis=0), rtol=1e-12, atol=1e-12)
+
+
+def test_moving_average_edges_shrink_symmetrically():
+    x = np.arange(10, dtype=float) ** 2
+    out = moving_average(x, span=5)
+    assert out[0] == x[0]                          # no neighbour on the left: kept
+    assert out[1] == pytest.approx(x[:3].mean())   # one on each side
+    assert out[2] == pytest.approx(x[:5].mean())   # the full span
+    assert out[-1] == x[-1]
+    assert out[-2] == pytest.approx(x[-3:].mean())
+
+
+def test_moving_average_keeps_constants_and_lines():
+    const = np.full((7, 2), 3.5)
+    np.testing.assert_allclose(moving_average(const), const)
+    line = np.linspace(0, 1, 30)
+    np.testing.assert_allclose(moving_average(line), line, atol=1e-12)   # symmetric: no lag
+
+
+def test_moving_average_arguments():
+    x = np.ones((4, 2))
+    np.testing.assert_array_equal(moving_average(x, span=1), x)
+    assert moving_average(np.zeros((0, 3))).shape == (0, 3)
+    for bad in (0, 4, 2.5, -3, True):
+        with pytest.raises(ValueError):
+            moving_average(x, span=bad)
+    with pytest.raises(ValueError):
+        moving_average(np.zeros((2, 2, 2)))
+
+
+def test_minmax_maps_training_range_to_unit_interval():
+    train = np.array([[0.0, 10.0], [2.0, 20.0], [4.0, 30.0]])
+    norm = MinMaxNormalizer().fit(train)
+    np.testing.assert_allclose(norm.transform(train), [[0, 0], [0.5, 0.5], [1, 1]])
+    np.testing.assert_allclose(norm.min_, [0, 10])
+    np.testing.assert_allclose(norm.max_, [4, 30])
+
+
+def test_minmax_clips_test_values_outside_the_training_range():
+    norm = MinMaxNormalizer().fit(np.array([[0.0], [10.0]]))
+    np.testing.assert_allclose(norm.transform(np.array([[-5.0], [5.0], [25.0]]))[:, 0],
+                               [0.0, 0.5, 1.0])
+    raw = MinMaxNormalizer(clip=False).fit(np.array([[0.0], [10.0]]))
+    np.testing.assert_allclose(raw.transform(np.array([[-5.0], [25.0]]))[:, 0], [-0.5, 2.5])
+
+
+def test_minmax_constant_features_map_to_zero():
+    train = np.array([[1.0, 7.0], [2.0, 7.0]])
+    norm = MinMaxNormalizer().fit(train)
+    out = norm.transform(np.array([[1.5, 7.0], [1.5, 100.0]]))
+    np.testing.assert_allclose(out[:, 1], 0.0)
+    np.testing.assert_allclose(out[:, 0], 0.5)
+    assert norm.constant_.tolist() == [False, True]
+
+
+def test_minmax_rows_arrays_and_errors():
+    train = np.random.default_rng(1).normal(size=(20, 4))
+    norm = MinMaxNormalizer().fit(train)
+    np.testing.assert_allclose(norm.transform(train[3]), norm.transform(train)[3])
+    again = MinMaxNormalizer.from_arrays(norm.min_, norm.max_)
+    np.testing.assert_array_equal(again.transform(train), norm.transform(train))
+    with pytest.raises(ValueError):
+        norm.transform(np.zeros((2, 3)))
+    with pytest.raises(ValueError):
+        MinMaxNormalizer().fit(np.array([[np.nan, 1.0]]))
+    with pytest.raises(ValueError):
+        norm.transform(np.array([[np.inf, 0, 0, 0]]))
+    with pytest.raises(ValueError):
+        MinMaxNormalizer.from_arrays([1.0], [0.0])
+    with pytest.raises(RuntimeError):
+        MinMaxNormalizer().transform(train)
