@@ -9,6 +9,7 @@ alert_repeat_period: 60.0     # s between repeats of an unacknowledged alert
 say_mode: service             # service: blocking say/speak (falls back to the topic); topic: say only
 say_service_wait: 0.5         # s to wait for say/speak to be advertised before falling back
 service_wait: 1.0             # s to wait for recognizer/start|stop and follower/enable
+retry_period: 2.0             # s between retries of a failed recognizer/follower call (the wanted state is kept)
 max_activity_age: 3.0         # s; older activity decisions (header.stamp) are dropped as stale
 tick_rate: 10.0               # Hz of the state machine's timer
 state_publish_rate: 1.0       # Hz of reaction/state besides every change

@@ -9,6 +9,8 @@ import sys
 
 SUBCOMMANDS = {
     # name: (module, one-line help)
+    "evaluate": ("assisted_living.cmd_evaluate", "cross-validate the classifiers on a dataset, or run a fixed model"),
+    "reactions": ("assisted_living.reaction", "check a reaction table, list the incident journal"),
 }
 
 

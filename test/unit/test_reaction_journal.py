@@ -273,3 +273,28 @@ def test_notifier_timeout_kills_the_command(tmp_path):
 def test_notifier_bad_parameters(command, timeout):
     with pytest.raises(ValueError):
         Notifier(command, timeout)
+
+
+# --- `assisted-living reactions` -------------------------------------------------------
+
+def test_cli_checks_tables_and_lists_journals(tmp_path, capsys):
+    from assisted_living.cli import main
+    assert main(["reactions", "--check", str(REPO / "config" / "reactions.yaml")]) == 0
+    assert "falling down: ask_for_help" in capsys.readouterr().out
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("activities: {runing: {action: warn}}\n")
+    assert main(["reactions", "--check", str(bad)]) == 1
+    assert "did you mean 'running'" in capsys.readouterr().out
+    path = tmp_path / "j.jsonl"
+    book = _book(path)
+    a, _ = book.raise_incident(_call("yes"))
+    b, _ = book.raise_incident(_call(""))
+    book.acknowledge(a.id, by="nurse")
+    assert main(["reactions", "--journal", str(path), "--open"]) == 0
+    out = capsys.readouterr().out
+    assert b.id in out and a.id not in out and "1 open" in out
+    with open(path, "a") as f:
+        f.write("{broken\n")
+    assert main(["reactions", "--journal", str(path)]) == 1
+    out = capsys.readouterr().out
+    assert "acknowledged by nurse" in out and "no answer" in out and "1 line(s) skipped" in out
