@@ -1,0 +1,690 @@
+"""Base classifiers, the average ensemble (AV) and the DBMM (Vieira 2015, eq. 2.21-2.26).
+
+Three pieces:
+
+- :func:`make_base_classifier` builds the thesis's base classifiers as scikit-learn
+  estimators (section 3.3): ``"NBC"`` Gaussian naive Bayes, ``"SVM"`` linear SVM
+  one-vs-one with C = 1 and Platt-scaled probabilities
+  (``CalibratedClassifierCV(SVC(kernel="linear", C=1), method="sigmoid", ensemble=False)``,
+  libsvm's own ``probability=True`` being deprecated in scikit-learn 1.9), ``"kNN"`` k = 20.
+- :class:`DBMMEnsemble` (and :class:`AverageEnsemble`) fit those base classifiers and the
+  DBMM's initial weights; they follow scikit-learn conventions (``fit`` returns self,
+  fitted attributes end in ``_``) and predict through small array-only "compiled" members
+  (the same maths as the scikit-learn estimators, tested equal to them), which keeps one
+  frame cheap online and lets ``get_state``/``from_state`` save a model as plain arrays.
+- :class:`DBMMFilter` is the stateful recursion over the frames of one sequence (eq. 2.23
+  with the dynamic weights of eq. 2.24-2.26), shared by offline evaluation and the online
+  node: ``ensemble.make_filter()``.
+
+Calibration (``calibrate``). The entropy-based weights reward the most *confident* base
+classifier, not the most accurate one; Gaussian naive Bayes on these strongly correlated
+features is badly overconfident (posteriors of 1.0 that are often wrong), so a literal
+DBMM drifts toward it. ``calibrate=True`` (the default) passes naive Bayes and kNN through
+the same Platt sigmoid as the SVM (one sigmoid per class on out-of-fold scores, normalised,
+exactly ``CalibratedClassifierCV(method="sigmoid", ensemble=False)``), so that a base
+classifier's confidence means what it says. ``calibrate=False`` keeps their raw
+probabilities (the SVM is always Platt-scaled: it has no other probabilities).
+
+Out-of-fold inside the training data. ``fit(X, y, groups)`` splits the training data into
+``cv`` folds by ``groups`` (give the sequence or recording id of every frame:
+``StratifiedGroupKFold``; without groups, ``StratifiedKFold`` over frames, where frames of
+one sequence land in both sides and calibration is optimistic). The out-of-fold scores
+serve twice: they fit the Platt sigmoids, and their calibrated (or raw) posteriors give the
+initial weights, so a classifier that merely memorised its training frames (kNN predicting
+its own neighbours) earns no weight for it. Cost: ``cv + 1`` fits per base classifier.
+"""
+from typing import Dict, Optional, Sequence as SequenceType, Tuple
+
+import numpy as np
+from scipy.optimize import minimize
+from scipy.special import entr, expit, logsumexp
+from sklearn.base import clone
+from sklearn.calibration import CalibratedClassifierCV
+from sklearn.model_selection import StratifiedGroupKFold, StratifiedKFold
+from sklearn.naive_bayes import GaussianNB
+from sklearn.neighbors import KNeighborsClassifier
+from sklearn.svm import SVC
+
+BASE_CLASSIFIERS = ("NBC", "SVM", "kNN")
+WEIGHT_CRITERIA = ("entropy", "cross_entropy")
+KNN_NEIGHBOURS = 20
+SVM_C = 1.0
+
+
+def _raw_estimator(name: str):
+    """The thesis's uncalibrated estimator for ``name`` (section 3.3)."""
+    if name == "NBC":
+        return GaussianNB()
+    if name == "SVM":
+        return SVC(kernel="linear", C=SVM_C)          # one-vs-one, as libsvm
+    if name == "kNN":
+        return KNeighborsClassifier(n_neighbors=KNN_NEIGHBOURS)
+    raise ValueError(f"unknown base classifier {name!r}; known: {BASE_CLASSIFIERS}")
+
+
+def make_base_classifier(name: str, calibrate: bool = False, cv=5):
+    """A scikit-learn estimator with ``predict_proba`` for ``"NBC"``, ``"SVM"`` or ``"kNN"``.
+
+    ``"SVM"`` is always ``CalibratedClassifierCV(SVC(kernel="linear", C=1),
+    method="sigmoid", ensemble=False, cv=cv)``; ``calibrate=True`` wraps ``"NBC"`` and
+    ``"kNN"`` in the same calibration. ``cv`` may be a number of folds or a list of
+    (train, test) index pairs (use group-aware splits). :class:`DBMMEnsemble` computes the
+    same models more cheaply (shared out-of-fold scores); use this for a stand-alone
+    classifier.
+    """
+    raw = _raw_estimator(name)
+    if name == "SVM" or calibrate:
+        return CalibratedClassifierCV(raw, method="sigmoid", cv=cv, ensemble=False)
+    return raw
+
+
+# ---------------------------------------------------------------------------------------
+# Platt scaling, as scikit-learn's _sigmoid_calibration (Platt 2000, with his smoothed
+# targets), so DBMM members equal CalibratedClassifierCV(method="sigmoid").
+
+def platt_fit(scores, positive) -> Tuple[float, float]:
+    """(a, b) of ``P(positive | s) = 1 / (1 + exp(a s + b))`` by Platt's method."""
+    f = np.asarray(scores, dtype=float)
+    pos = np.asarray(positive, dtype=bool)
+    scale = 1.0
+    biggest = np.max(np.abs(f)) if f.size else 0.0
+    if biggest >= 30:
+        scale = biggest
+        f = f / scale
+    prior1 = float(pos.sum())
+    prior0 = float(pos.size) - prior1
+    target = np.where(pos, (prior1 + 1.0) / (prior1 + 2.0), 1.0 / (prior0 + 2.0))
+
+    def loss_grad(ab):
+        raw = -(ab[0] * f + ab[1])
+        loss = np.sum(np.logaddexp(0.0, raw) - target * raw)
+        g = expit(raw) - target
+        return loss, np.array([-g @ f, -g.sum()])
+
+    start = np.array([0.0, np.log((prior0 + 1.0) / (prior1 + 1.0))])
+    res = minimize(loss_grad, start, method="L-BFGS-B", jac=True,
+                   options={"gtol": 1e-6, "ftol": 64 * np.finfo(float).eps})
+    return float(res.x[0] / scale), float(res.x[1])
+
+
+def _platt_apply(scores, a, b):
+    """Calibrated, normalised probabilities from (N, C) scores and per-class (a, b)."""
+    proba = expit(-(scores * a + b))
+    total = proba.sum(axis=1, keepdims=True)
+    uniform = np.full_like(proba, 1.0 / proba.shape[1])
+    proba = np.divide(proba, total, out=uniform, where=total != 0)
+    return proba
+
+
+# ---------------------------------------------------------------------------------------
+# Compiled members: array-only predictors equal to the fitted scikit-learn estimators.
+
+class _Member:
+    """One fitted base classifier as arrays: ``scores(X)`` then optional Platt sigmoids."""
+
+    kind = ""
+
+    def __init__(self, n_classes: int):
+        self.n_classes = n_classes
+        self.platt_a: Optional[np.ndarray] = None
+        self.platt_b: Optional[np.ndarray] = None
+
+    def scores(self, x):
+        raise NotImplementedError
+
+    def predict_proba(self, x):
+        s = self.scores(x)
+        if self.platt_a is None:
+            return s
+        return _platt_apply(s, self.platt_a, self.platt_b)
+
+    def arrays(self) -> Dict[str, np.ndarray]:
+        out = self._arrays()
+        if self.platt_a is not None:
+            out["platt_a"], out["platt_b"] = self.platt_a, self.platt_b
+        return out
+
+
+class _NaiveBayes(_Member):
+    """GaussianNB.predict_proba: softmax of the joint log-likelihood."""
+
+    kind = "NBC"
+
+    def __init__(self, theta, var, class_prior):
+        super().__init__(len(class_prior))
+        self.theta = np.asarray(theta, dtype=float)
+        self.var = np.asarray(var, dtype=float)
+        self.class_prior = np.asarray(class_prior, dtype=float)
+        with np.errstate(divide="ignore"):
+            log_prior = np.log(self.class_prior)
+        self._inv_var = 1.0 / self.var
+        self._lin = self.theta * self._inv_var
+        self._const = log_prior - 0.5 * np.sum(np.log(2.0 * np.pi * self.var), axis=1) \
+            - 0.5 * np.sum(self.theta * self._lin, axis=1)
+
+    @classmethod
+    def from_sklearn(cls, est, classes):
+        member = cls(*_expand_classes(est.classes_, classes,
+                                      (est.theta_, 0.0), (est.var_, 1.0),
+                                      (est.class_prior_, 0.0)))
+        return member
+
+    def scores(self, x):
+        jll = self._const - 0.5 * ((x * x) @ self._inv_var.T) + x @ self._lin.T
+        return np.exp(jll - logsumexp(jll, axis=1, keepdims=True))
+
+    def _arrays(self):
+        return {"theta": self.theta, "var": self.var, "class_prior": self.class_prior}
+
+
+class _LinearSVM(_Member):
+    """SVC(kernel="linear").decision_function with decision_function_shape="ovr"."""
+
+    kind = "SVM"
+
+    def __init__(self, coef, intercept, n_classes):
+        super().__init__(int(n_classes))
+        self.coef = np.asarray(coef, dtype=float)
+        self.intercept = np.asarray(intercept, dtype=float)
+        pairs = [(i, j) for i in range(self.n_classes) for j in range(i + 1, self.n_classes)]
+        first = np.zeros((len(pairs), self.n_classes))
+        second = np.zeros((len(pairs), self.n_classes))
+        for k, (i, j) in enumerate(pairs):
+            first[k, i] = 1.0
+            second[k, j] = 1.0
+        self._first, self._second = first, second
+        self._coef_t = np.ascontiguousarray(self.coef.T)
+
+    @classmethod
+    def from_sklearn(cls, est, classes):
+        if len(est.classes_) != len(classes):
+            raise ValueError("the SVM must be fitted on every class")
+        return cls(est.coef_, est.intercept_, len(classes))
+
+    def scores(self, x):
+        dec = x @ self._coef_t + self.intercept
+        if self.n_classes == 2:
+            return np.stack([-dec[:, 0], dec[:, 0]], axis=1)
+        votes = (dec >= 0) @ self._first + (dec < 0) @ self._second
+        conf = dec @ (self._first - self._second)
+        return votes + conf / (3.0 * (np.abs(conf) + 1.0))
+
+    def _arrays(self):
+        return {"coef": self.coef, "intercept": self.intercept,
+                "n_classes": np.array(self.n_classes)}
+
+
+class _KNearest(_Member):
+    """KNeighborsClassifier(n_neighbors=k).predict_proba, brute-force Euclidean."""
+
+    kind = "kNN"
+
+    def __init__(self, train_x, train_y, n_classes, k):
+        super().__init__(int(n_classes))
+        self.train_x = np.asarray(train_x, dtype=float)
+        self.train_y = np.asarray(train_y, dtype=np.int64)
+        self.k = int(min(k, len(self.train_y)))
+        self._sq = np.sum(self.train_x * self.train_x, axis=1)
+        self._train_t = np.ascontiguousarray(self.train_x.T)
+
+    def scores(self, x, chunk: int = 1024):
+        out = np.empty((len(x), self.n_classes))
+        for start in range(0, len(x), chunk):
+            part = x[start:start + chunk]
+            d2 = self._sq - 2.0 * (part @ self._train_t)
+            nearest = np.argpartition(d2, self.k - 1, axis=1)[:, :self.k]
+            labels = self.train_y[nearest]
+            counts = (labels[:, :, None] == np.arange(self.n_classes)).sum(axis=1)
+            out[start:start + chunk] = counts / self.k
+        return out
+
+    def _arrays(self):
+        return {"train_x": self.train_x, "train_y": self.train_y,
+                "n_classes": np.array(self.n_classes), "k": np.array(self.k)}
+
+
+def _expand_classes(est_classes, classes, *arrays_and_fill):
+    """Per-class arrays of an estimator fitted on a subset of ``classes``, widened."""
+    index = np.searchsorted(classes, est_classes)
+    out = []
+    for values, fill in arrays_and_fill:
+        values = np.asarray(values, dtype=float)
+        wide = np.full((len(classes),) + values.shape[1:], fill, dtype=float)
+        wide[index] = values
+        out.append(wide)
+    return out
+
+
+def _member_from_arrays(kind: str, arrays: Dict[str, np.ndarray]) -> _Member:
+    if kind == "NBC":
+        member = _NaiveBayes(arrays["theta"], arrays["var"], arrays["class_prior"])
+    elif kind == "SVM":
+        member = _LinearSVM(arrays["coef"], arrays["intercept"], int(arrays["n_classes"]))
+    elif kind == "kNN":
+        member = _KNearest(arrays["train_x"], arrays["train_y"], int(arrays["n_classes"]),
+                           int(arrays["k"]))
+    else:
+        raise ValueError(f"unknown base classifier {kind!r}")
+    if "platt_a" in arrays:
+        member.platt_a = np.asarray(arrays["platt_a"], dtype=float)
+        member.platt_b = np.asarray(arrays["platt_b"], dtype=float)
+    return member
+
+
+# ---------------------------------------------------------------------------------------
+# Fitting the members with shared out-of-fold scores.
+
+def training_folds(y, groups=None, n_splits: int = 5):
+    """(train, test) index pairs inside the training data: ``StratifiedGroupKFold`` by
+    ``groups`` (deterministic, no shuffle), else ``StratifiedKFold`` over frames."""
+    y = np.asarray(y)
+    if groups is not None:
+        groups = np.asarray(groups)
+        if groups.shape != y.shape:
+            raise ValueError("groups needs one entry per training row")
+        n_groups = len(np.unique(groups))
+        if n_groups >= 2:
+            splitter = StratifiedGroupKFold(n_splits=min(n_splits, n_groups))
+            return list(splitter.split(np.zeros(len(y)), y, groups))
+    smallest = np.min(np.unique(y, return_counts=True)[1])
+    k = max(2, min(n_splits, int(smallest)))
+    return list(StratifiedKFold(n_splits=k).split(np.zeros(len(y)), y))
+
+
+def _raw_scores(name, est, x, classes):
+    """Uncalibrated scores of a fold estimator over all ``classes`` (absent class: 0
+    probability, or an ovr decision of -1, below every real one)."""
+    if name == "SVM":
+        fold_classes = est.classes_
+        dec = est.decision_function(x)
+        if len(fold_classes) == 2:
+            dec = np.stack([-dec, dec], axis=1)
+        wide = np.full((len(x), len(classes)), -1.0)
+    else:
+        fold_classes = est.classes_
+        dec = est.predict_proba(x)
+        wide = np.zeros((len(x), len(classes)))
+    wide[:, np.searchsorted(classes, fold_classes)] = dec
+    return wide
+
+
+def _fit_member(name, x, y_idx, classes, folds, calibrate, knn_max_samples, random_state):
+    """The compiled member fitted on all rows, and its out-of-fold posteriors (N, C)."""
+    n_classes = len(classes)
+    raw = _raw_estimator(name)
+    fit_x, fit_y = x, y_idx
+    if name == "kNN" and knn_max_samples is not None and len(y_idx) > knn_max_samples:
+        keep = _stratified_subsample(y_idx, knn_max_samples, random_state)
+        fit_x, fit_y = x[keep], y_idx[keep]
+    oof = np.zeros((len(y_idx), n_classes))
+    for train, test in folds:
+        tx, ty = x[train], y_idx[train]
+        if name == "kNN" and knn_max_samples is not None and len(ty) > knn_max_samples:
+            keep = _stratified_subsample(ty, knn_max_samples, random_state)
+            tx, ty = tx[keep], ty[keep]
+        est = clone(raw)
+        if name == "kNN":
+            est.set_params(n_neighbors=min(KNN_NEIGHBOURS, len(ty)))
+        est.fit(tx, ty)
+        oof[test] = _raw_scores(name, est, x[test], np.arange(n_classes))
+    final = clone(raw)
+    if name == "kNN":
+        final.set_params(n_neighbors=min(KNN_NEIGHBOURS, len(fit_y)))
+    final.fit(fit_x, fit_y)
+    all_classes = np.arange(n_classes)
+    if name == "NBC":
+        member = _NaiveBayes.from_sklearn(final, all_classes)
+    elif name == "SVM":
+        member = _LinearSVM.from_sklearn(final, all_classes)
+    else:
+        member = _KNearest(fit_x, fit_y, n_classes, final.n_neighbors)
+    if name == "SVM" or calibrate:
+        ab = np.array([platt_fit(oof[:, c], y_idx == c) for c in range(n_classes)])
+        member.platt_a, member.platt_b = ab[:, 0], ab[:, 1]
+        oof = _platt_apply(oof, member.platt_a, member.platt_b)
+    return member, final, oof
+
+
+def _stratified_subsample(y_idx, n_max, random_state):
+    """Indices of about ``n_max`` rows, each class keeping its share (at least one row)."""
+    rng = np.random.default_rng(random_state)
+    keep = []
+    classes, counts = np.unique(y_idx, return_counts=True)
+    for c, count in zip(classes, counts):
+        rows = np.flatnonzero(y_idx == c)
+        take = max(1, int(round(n_max * count / len(y_idx))))
+        keep.append(np.sort(rng.choice(rows, size=min(take, count), replace=False)))
+    return np.sort(np.concatenate(keep))
+
+
+def entropy_weights(entropies) -> np.ndarray:
+    """Eq. 2.25: ``[1 - H_i / sum H] / sum_k [1 - H_k / sum H]``; uniform when every H
+    is 0 (no information), ``[1]`` for a single classifier."""
+    h = np.asarray(entropies, dtype=float)
+    n = len(h)
+    if n == 1:
+        return np.ones(1)
+    total = h.sum()
+    if not np.isfinite(total) or total <= 0:
+        return np.full(n, 1.0 / n)
+    score = 1.0 - h / total
+    return score / score.sum()
+
+
+def posterior_entropy(proba) -> np.ndarray:
+    """Shannon entropy (nats) of each row, ``0 log 0 = 0``."""
+    return entr(np.asarray(proba, dtype=float)).sum(axis=-1)
+
+
+class _MemberEnsemble:
+    """Shared fitting and prediction of the base classifiers."""
+
+    def _fit_members(self, X, y, groups):
+        X = np.asarray(X, dtype=float)
+        y = np.asarray(y)
+        if X.ndim != 2 or len(X) != len(y):
+            raise ValueError(f"X must be (N, F) with one label per row; got {X.shape}, {y.shape}")
+        if not np.isfinite(X).all():
+            raise ValueError("X holds non-finite values")
+        names = tuple(self.base)
+        if not names or any(n not in BASE_CLASSIFIERS for n in names):
+            raise ValueError(f"base must name some of {BASE_CLASSIFIERS}, got {self.base!r}")
+        self.classes_, y_idx = np.unique(y, return_inverse=True)
+        if len(self.classes_) < 2:
+            raise ValueError("need at least two classes to fit")
+        folds = training_folds(y_idx, groups, self.cv)
+        self.members_, self.estimators_, oof = [], [], []
+        for name in names:
+            member, est, member_oof = _fit_member(name, X, y_idx, self.classes_, folds,
+                                                  self.calibrate, self.knn_max_samples,
+                                                  self.random_state)
+            self.members_.append(member)
+            self.estimators_.append(est)
+            oof.append(member_oof)
+        self.n_features_in_ = X.shape[1]
+        self.base_names_ = names
+        return np.stack(oof), y_idx
+
+    def _check_x(self, X):
+        if not hasattr(self, "members_"):
+            raise RuntimeError(f"{type(self).__name__} is not fitted")
+        X = np.asarray(X, dtype=float)
+        if X.ndim == 1:
+            X = X[None]
+        if X.ndim != 2 or X.shape[1] != self.n_features_in_:
+            raise ValueError(f"expected (N, {self.n_features_in_}) features, got {X.shape}")
+        return X
+
+    def base_predict_proba(self, X) -> np.ndarray:
+        """(n_base, N, C) posteriors of each base classifier, in ``base_names_`` order."""
+        X = self._check_x(X)
+        return np.stack([m.predict_proba(X) for m in self.members_])
+
+    def base_predict_proba_row(self, x) -> np.ndarray:
+        """(n_base, C) posteriors of one feature row (F,): the online per-frame path."""
+        if not hasattr(self, "members_"):
+            raise RuntimeError(f"{type(self).__name__} is not fitted")
+        row = np.asarray(x, dtype=float).reshape(1, -1)
+        if row.shape[1] != self.n_features_in_:
+            raise ValueError(f"expected {self.n_features_in_} features, got {row.shape[1]}")
+        return np.concatenate([m.predict_proba(row) for m in self.members_])
+
+    def average_predict_proba(self, X) -> np.ndarray:
+        """(N, C) simple average of the base posteriors: the AV baseline."""
+        return self.base_predict_proba(X).mean(axis=0)
+
+    def predict(self, X) -> np.ndarray:
+        return self.classes_[np.argmax(self.predict_proba(X), axis=1)]
+
+
+class AverageEnsemble(_MemberEnsemble):
+    """The AV baseline of table 5.2: the mean of the base classifiers' posteriors.
+
+    Same parameters as :class:`DBMMEnsemble` (``base``, ``calibrate``, ``cv``,
+    ``knn_max_samples``, ``random_state``); ``fit(X, y, groups=None)``.
+    """
+
+    def __init__(self, base=BASE_CLASSIFIERS, calibrate=True, cv=5, knn_max_samples=None,
+                 random_state=0):
+        self.base = base
+        self.calibrate = calibrate
+        self.cv = cv
+        self.knn_max_samples = knn_max_samples
+        self.random_state = random_state
+
+    def fit(self, X, y, groups=None) -> "AverageEnsemble":
+        self._fit_members(X, y, groups)
+        return self
+
+    def predict_proba(self, X) -> np.ndarray:
+        return self.average_predict_proba(X)
+
+
+class DBMMEnsemble(_MemberEnsemble):
+    """The fitted DBMM: base classifiers plus initial weights (eq. 2.21, 2.24-2.25).
+
+    Parameters
+    ----------
+    base : names of the base classifiers, default ``("NBC", "SVM", "kNN")`` (thesis 3.3).
+    calibrate : Platt-scale NBC and kNN too (default True; see the module docstring).
+    memory : s, the number of past base posteriors in the dynamic weight update (5).
+    floor, weight_mixing : anti-lock-in parameters handed to :class:`DBMMFilter`.
+    weight_criterion : how the initial weights are scored on the out-of-fold training
+        posteriors. ``"entropy"`` (thesis): ``H_i`` = mean Shannon entropy of classifier
+        i's posteriors, then eq. 2.25. ``"cross_entropy"``: ``H_i`` = mean ``-log p_i(true
+        class)`` (floored at 1e-12), then eq. 2.25; it rewards being confident *and* right.
+    cv : folds inside the training data for calibration and weights (5).
+    knn_max_samples : keep at most this many training rows (stratified random subset) in
+        kNN, which bounds its per-frame cost online; None keeps all (thesis).
+    random_state : seed of that subset.
+
+    Fitted attributes: ``classes_`` (sorted labels), ``base_names_``, ``weights_`` (n_base,
+    summing to 1), ``members_`` (compiled predictors), ``estimators_`` (the scikit-learn
+    estimators fitted on all rows; their raw outputs before Platt scaling),
+    ``oof_entropy_`` (the H_i behind ``weights_``), ``n_features_in_``.
+
+    Use: ``base_predict_proba(X)`` (n_base, N, C) gives the single classifiers,
+    ``average_predict_proba(X)`` AV, ``predict_proba(X)`` the static weighted mixture
+    (eq. 2.21), and ``make_filter()`` a :class:`DBMMFilter` for the recursive DBMM of a
+    sequence: ``ens.make_filter().filter_sequence(ens.base_predict_proba(X_seq))``. Online,
+    ``filt.update(ens.base_predict_proba_row(x))`` per frame.
+    """
+
+    def __init__(self, base=BASE_CLASSIFIERS, calibrate=True, memory=5, floor=0.01,
+                 weight_mixing=0.1, weight_criterion="entropy", cv=5, knn_max_samples=None,
+                 random_state=0):
+        self.base = base
+        self.calibrate = calibrate
+        self.memory = memory
+        self.floor = floor
+        self.weight_mixing = weight_mixing
+        self.weight_criterion = weight_criterion
+        self.cv = cv
+        self.knn_max_samples = knn_max_samples
+        self.random_state = random_state
+
+    def fit(self, X, y, groups=None) -> "DBMMEnsemble":
+        """Fit the base classifiers on (X, y) and the initial weights out-of-fold.
+
+        ``groups`` (N,): the sequence (or recording) of each row, so that the folds inside
+        the training data never split a sequence. Strongly recommended.
+        """
+        if self.weight_criterion not in WEIGHT_CRITERIA:
+            raise ValueError(f"weight_criterion must be one of {WEIGHT_CRITERIA}")
+        oof, y_idx = self._fit_members(X, y, groups)
+        if self.weight_criterion == "entropy":
+            h = posterior_entropy(oof).mean(axis=1)                 # eq. 2.24 on training
+        else:
+            p_true = oof[:, np.arange(len(y_idx)), y_idx]
+            h = -np.log(np.maximum(p_true, 1e-12)).mean(axis=1)
+        self.oof_entropy_ = h
+        self.weights_ = entropy_weights(h)                          # eq. 2.25
+        DBMMFilter(self.weights_, self.memory, self.floor, self.weight_mixing)  # validates
+        return self
+
+    def predict_proba(self, X) -> np.ndarray:
+        """(N, C) static mixture ``sum_i w_i P_i`` with the initial weights, eq. 2.21."""
+        return np.tensordot(self.weights_, self.base_predict_proba(X), axes=1)
+
+    def make_filter(self, **overrides) -> "DBMMFilter":
+        """A new :class:`DBMMFilter` with ``weights_`` and this ensemble's memory, floor and
+        weight_mixing (``overrides`` replace any of them)."""
+        params = dict(memory=self.memory, floor=self.floor, weight_mixing=self.weight_mixing)
+        params.update(overrides)
+        return DBMMFilter(self.weights_, **params)
+
+    def get_state(self) -> Tuple[dict, Dict[str, np.ndarray]]:
+        """(JSON-able parameters, dict of plain numpy arrays) that fully define prediction.
+
+        Save them without pickle (e.g. JSON + ``np.savez`` and ``np.load(...,
+        allow_pickle=False)``); :meth:`from_state` rebuilds a predicting ensemble.
+        """
+        if not hasattr(self, "members_"):
+            raise RuntimeError("DBMMEnsemble is not fitted")
+        params = {"base": list(self.base_names_), "calibrate": bool(self.calibrate),
+                  "memory": int(self.memory), "floor": float(self.floor),
+                  "weight_mixing": float(self.weight_mixing),
+                  "weight_criterion": self.weight_criterion, "cv": int(self.cv),
+                  "knn_max_samples": self.knn_max_samples, "random_state": self.random_state,
+                  "n_features_in": int(self.n_features_in_)}
+        arrays = {"classes": np.asarray(self.classes_).astype(str),
+                  "weights": self.weights_, "oof_entropy": self.oof_entropy_}
+        for i, member in enumerate(self.members_):
+            for key, value in member.arrays().items():
+                arrays[f"member{i}.{key}"] = np.asarray(value)
+        return params, arrays
+
+    @classmethod
+    def from_state(cls, params: dict, arrays: Dict[str, np.ndarray]) -> "DBMMEnsemble":
+        """The ensemble saved by :meth:`get_state` (``estimators_`` is not restored)."""
+        keys = ("base", "calibrate", "memory", "floor", "weight_mixing", "weight_criterion",
+                "cv", "knn_max_samples", "random_state")
+        ens = cls(**{k: params[k] for k in keys})
+        ens.base = tuple(ens.base)
+        ens.base_names_ = tuple(params["base"])
+        ens.n_features_in_ = int(params["n_features_in"])
+        ens.classes_ = np.asarray(arrays["classes"]).astype(str).astype(object)
+        ens.weights_ = np.asarray(arrays["weights"], dtype=float)
+        ens.oof_entropy_ = np.asarray(arrays["oof_entropy"], dtype=float)
+        ens.estimators_ = []
+        ens.members_ = []
+        for i, kind in enumerate(ens.base_names_):
+            prefix = f"member{i}."
+            member_arrays = {k[len(prefix):]: v for k, v in arrays.items() if k.startswith(prefix)}
+            ens.members_.append(_member_from_arrays(kind, member_arrays))
+        if len(ens.weights_) != len(ens.members_) or \
+                any(m.n_classes != len(ens.classes_) for m in ens.members_):
+            raise ValueError("inconsistent DBMM state: weights, members and classes disagree")
+        DBMMFilter(ens.weights_, ens.memory, ens.floor, ens.weight_mixing)
+        return ens
+
+
+class DBMMFilter:
+    """The recursive DBMM over the frames of one sequence (eq. 2.23-2.26).
+
+    At frame t (1-based) with base posteriors ``P_i^t`` (n_base, C):
+
+    1. Weights. For ``t <= memory`` they are the initial weights ``w^0``. After that,
+       eq. 2.24 takes ``H_i`` = the sum of the Shannon entropies of classifier i's last
+       ``memory`` posteriors (frames t-1 ... t-s, the system's memory Omega^s), eq. 2.25
+       turns them into ``P(w_i | H_i)``, and eq. 2.26 updates
+       ``w^t = normalise(w^{t-1} * P(w | H))``. Anti-lock-in: the multiplicative update
+       compounds every frame and would drive all weight to one classifier for good, so
+       ``w^t <- (1 - weight_mixing) w^t + weight_mixing w^0``: each classifier keeps at
+       least ``weight_mixing * w^0_i``.
+    2. Prior (the "dynamic transitions" of eq. 2.23). Uniform ``1/C`` at t = 1; after,
+       the previous posterior through a sticky transition model
+       ``P(C^t | C^{t-1}) = (1 - C floor) I + floor``, i.e.
+       ``prior = (1 - C floor) posterior^{t-1} + floor``: no class's prior ever drops
+       below ``floor``, so one near-zero posterior cannot kill a class (the thesis
+       recognises transitions, standing -> sitting). ``floor = 0`` is the literal thesis.
+    3. Posterior ``beta * prior * sum_i w_i^t P_i^t`` (eq. 2.23), beta normalising; if the
+       product is 0 everywhere, the posterior is the prior.
+
+    ``update(base_posteriors) -> posterior (C,)``; ``weights`` are those used at the
+    last update; ``reset()`` starts a new sequence. ``filter_sequence(base_probas (n_base,
+    T, C))`` resets and runs the same steps over T frames (equal to calling ``update``).
+    Base posterior rows are renormalised (a row summing to 0 becomes uniform); negative or
+    non-finite values raise ValueError.
+    """
+
+    def __init__(self, initial_weights, memory=5, floor=0.01, weight_mixing=0.1):
+        w0 = np.asarray(initial_weights, dtype=float)
+        if w0.ndim != 1 or len(w0) == 0 or not np.isfinite(w0).all() or (w0 < 0).any() \
+                or w0.sum() <= 0:
+            raise ValueError(f"initial_weights must be non-negative with a positive sum, got {w0}")
+        if isinstance(memory, bool) or int(memory) != memory or memory < 1:
+            raise ValueError(f"memory must be an integer >= 1, got {memory!r}")
+        if not (0.0 <= weight_mixing <= 1.0):
+            raise ValueError(f"weight_mixing must be in [0, 1], got {weight_mixing!r}")
+        if not (np.isfinite(floor) and floor >= 0):
+            raise ValueError(f"floor must be >= 0, got {floor!r}")
+        self.initial_weights = w0 / w0.sum()
+        self.memory = int(memory)
+        self.floor = float(floor)
+        self.weight_mixing = float(weight_mixing)
+        self.reset()
+
+    @property
+    def n_base(self) -> int:
+        return len(self.initial_weights)
+
+    def reset(self) -> None:
+        self.weights = self.initial_weights.copy()
+        self.posterior: Optional[np.ndarray] = None
+        self.frame_count = 0
+        self._history = []       # the last `memory` base entropies (n_base,) per frame
+
+    def update(self, base_posteriors) -> np.ndarray:
+        """Fuse one frame's (n_base, C) base posteriors; returns the DBMM posterior (C,)."""
+        p = self._check(np.asarray(base_posteriors, dtype=float)[:, None, :])[:, 0, :]
+        return self._step(p).copy()
+
+    def filter_sequence(self, base_probas, return_weights: bool = False):
+        """(T, C) posteriors of a whole sequence (and (T, n_base) weights if asked)."""
+        p = self._check(np.asarray(base_probas, dtype=float))
+        self.reset()
+        n_frames, n_classes = p.shape[1], p.shape[2]
+        out = np.empty((n_frames, n_classes))
+        weights = np.empty((n_frames, self.n_base))
+        for t in range(n_frames):
+            out[t] = self._step(p[:, t, :])
+            weights[t] = self.weights
+        return (out, weights) if return_weights else out
+
+    def _check(self, p):
+        if p.ndim != 3 or p.shape[0] != self.n_base:
+            raise ValueError(f"base posteriors must have {self.n_base} rows (one per base "
+                             f"classifier), got shape {p.shape[:1] + p.shape[2:]}")
+        if self.posterior is not None and p.shape[2] != len(self.posterior):
+            raise ValueError(f"expected {len(self.posterior)} classes, got {p.shape[2]}")
+        if not np.isfinite(p).all() or (p < 0).any():
+            raise ValueError("base posteriors must be finite and non-negative")
+        n_classes = p.shape[2]
+        if self.floor * n_classes > 1.0:
+            raise ValueError(f"floor {self.floor} is above 1/C for C = {n_classes} classes")
+        total = p.sum(axis=2, keepdims=True)
+        uniform = np.full_like(p, 1.0 / n_classes)
+        return np.divide(p, total, out=uniform, where=total > 0)
+
+    def _step(self, p):
+        n_classes = p.shape[1]
+        if self.frame_count >= self.memory:                          # t > s
+            h = np.sum(self._history, axis=0)                        # eq. 2.24
+            w = self.weights * entropy_weights(h)                    # eq. 2.25-2.26
+            total = w.sum()
+            w = w / total if total > 0 else self.initial_weights.copy()
+            self.weights = (1.0 - self.weight_mixing) * w + self.weight_mixing * self.initial_weights
+        if self.posterior is None:
+            prior = np.full(n_classes, 1.0 / n_classes)
+        else:
+            prior = (1.0 - n_classes * self.floor) * self.posterior + self.floor
+        mixture = self.weights @ p                                   # eq. 2.21 with w^t
+        unnormalised = prior * mixture
+        total = unnormalised.sum()
+        self.posterior = unnormalised / total if total > 0 else prior   # beta, eq. 2.23
+        self._history.append(posterior_entropy(p))
+        if len(self._history) > self.memory:
+            del self._history[0]
+        self.frame_count += 1
+        return self.posterior

@@ -1,0 +1,211 @@
+"""The streaming decision rule: one activity decision per time window, early for risks.
+
+Shared by the offline streaming evaluator and the online classifica node. Feed it one
+``(timestamp, posterior)`` per frame, the posterior being the DBMM's (``DBMMFilter.update``).
+The thesis decides "after N frames, the activity for which the DBMM returned the highest
+posterior" (section 3.3); the robot decides every ``window_s`` seconds (chapter 4), and a
+risk situation (a fall) must not wait up to a whole window.
+
+Rules, all in :meth:`WindowDecider.update`:
+
+1. **Windows.** The first frame after a reset opens a window at its time stamp
+   ``window_start``. A window closes with the first frame whose time stamp is
+   ``>= window_start + window_s``; that frame is its last one, its time stamp is
+   ``window_end`` and the next window's ``window_start`` (so decisions come every
+   ``window_s`` seconds, without drift). The decision's label is, by ``rule``:
+   ``"final"`` (default, the thesis): argmax of the window's last posterior, which for a
+   recursive DBMM already accumulates the whole window; ``"mean"``: argmax of the mean
+   posterior of the window's frames; ``"vote"``: the most frequent per-frame argmax (ties
+   to the larger mean posterior). ``posterior`` in the decision is the last posterior
+   (``"final"``) or the window mean (otherwise).
+2. **Early risk decisions.** For each risk class r, when its posterior has stayed
+   ``>= risk_threshold[r]`` on every frame for at least ``risk_min_s[r]`` seconds
+   (measured from the first frame of the run to the current one; 0 fires on the first
+   frame), a decision with ``early=True`` and label r is emitted at once, once per run:
+   the posterior must fall below the threshold before r can fire again. The window goes
+   on and still closes normally.
+3. **Discontinuities.** A time stamp earlier than the previous one, or later by more than
+   ``max_gap_s``, means the stream broke (tracking lost, bag looped, clock jump). The
+   partial window is dropped, a :class:`Discontinuity` is reported (the caller should
+   also reset its ``DBMMFilter`` and ``StreamingFeatureExtractor``), and the frame opens
+   a new window. A repeated time stamp is accepted as a frame.
+
+``flush()`` returns the decision of the partial window (end of an offline sequence), if any.
+"""
+from dataclasses import dataclass
+from typing import Dict, List, Optional, Sequence as SequenceType, Union
+
+import numpy as np
+
+RULES = ("final", "mean", "vote")
+
+
+@dataclass(frozen=True)
+class Decision:
+    """One decision: ``label`` with ``posterior`` (C,) over ``class_names``."""
+
+    label: str
+    posterior: np.ndarray
+    window_start: float
+    window_end: float
+    frame_count: int
+    early: bool
+    confidence: float
+
+
+@dataclass(frozen=True)
+class Discontinuity:
+    """The stream broke between ``previous_time`` and ``time``; ``reason`` is
+    ``"time_backwards"`` or ``"gap"``; ``dropped_frames`` were in the discarded window."""
+
+    reason: str
+    previous_time: float
+    time: float
+    dropped_frames: int
+
+
+def _per_class(value, risk_classes, what, check):
+    if isinstance(value, dict):
+        unknown = set(value) - set(risk_classes)
+        if unknown:
+            raise ValueError(f"{what} given for non-risk classes {sorted(unknown)}")
+        missing = set(risk_classes) - set(value)
+        if missing:
+            raise ValueError(f"{what} missing for risk classes {sorted(missing)}")
+        out = {k: float(v) for k, v in value.items()}
+    else:
+        out = {k: float(value) for k in risk_classes}
+    for k, v in out.items():
+        if not check(v):
+            raise ValueError(f"bad {what} for {k!r}: {v!r}")
+    return out
+
+
+class WindowDecider:
+    """Per-window activity decisions with early risk decisions (see the module docstring).
+
+    Parameters: ``class_names`` (the posterior's order, e.g. ``ensemble.classes_``),
+    ``risk_classes`` (a subset, e.g. ``activities.RISK_ACTIVITIES`` present in the
+    model), ``window_s`` (5.0), ``risk_threshold`` (posterior level, one value or a dict
+    per risk class; 0.7), ``risk_min_s`` (seconds above it; one value or a dict; 0.5),
+    ``max_gap_s`` (1.0), ``rule`` ("final", "mean" or "vote").
+    """
+
+    def __init__(self, class_names: SequenceType[str], risk_classes: SequenceType[str] = (),
+                 window_s: float = 5.0, risk_threshold: Union[float, Dict[str, float]] = 0.7,
+                 risk_min_s: Union[float, Dict[str, float]] = 0.5, max_gap_s: float = 1.0,
+                 rule: str = "final"):
+        self.class_names = [str(c) for c in class_names]
+        if len(self.class_names) < 2 or len(set(self.class_names)) != len(self.class_names):
+            raise ValueError("class_names must hold at least two distinct names")
+        unknown = [r for r in risk_classes if r not in self.class_names]
+        if unknown:
+            raise ValueError(f"risk classes {unknown} are not among the class names")
+        if not (np.isfinite(window_s) and window_s > 0):
+            raise ValueError(f"window_s must be positive, got {window_s!r}")
+        if not (np.isfinite(max_gap_s) and max_gap_s > 0):
+            raise ValueError(f"max_gap_s must be positive, got {max_gap_s!r}")
+        if rule not in RULES:
+            raise ValueError(f"rule must be one of {RULES}, got {rule!r}")
+        self.risk_classes = list(risk_classes)
+        self.window_s = float(window_s)
+        self.max_gap_s = float(max_gap_s)
+        self.rule = rule
+        self.risk_threshold = _per_class(risk_threshold, self.risk_classes, "risk_threshold",
+                                         lambda v: 0.0 < v <= 1.0)
+        self.risk_min_s = _per_class(risk_min_s, self.risk_classes, "risk_min_s",
+                                     lambda v: np.isfinite(v) and v >= 0.0)
+        self._risk_index = {r: self.class_names.index(r) for r in self.risk_classes}
+        self.reset()
+
+    def reset(self) -> None:
+        self._last_time: Optional[float] = None
+        self._window_start: Optional[float] = None
+        self._open_window()
+        self._run_start: Dict[str, Optional[float]] = {r: None for r in self.risk_classes}
+        self._run_fired: Dict[str, bool] = {r: False for r in self.risk_classes}
+
+    def _open_window(self):
+        self._frames = 0
+        self._sum = np.zeros(len(self.class_names))
+        self._votes = np.zeros(len(self.class_names))
+        self._last_posterior: Optional[np.ndarray] = None
+
+    @property
+    def frames_in_window(self) -> int:
+        return self._frames
+
+    def update(self, timestamp: float, posterior) -> List[Union[Decision, Discontinuity]]:
+        """Add one frame; returns what it triggered, in order (usually nothing)."""
+        t = float(timestamp)
+        if not np.isfinite(t):
+            raise ValueError(f"timestamp must be finite, got {timestamp!r}")
+        p = np.asarray(posterior, dtype=float)
+        if p.shape != (len(self.class_names),) or not np.isfinite(p).all() or (p < 0).any():
+            raise ValueError(f"posterior must be {len(self.class_names)} finite non-negative "
+                             f"values, got {p!r}")
+        events: List[Union[Decision, Discontinuity]] = []
+        if self._last_time is not None:
+            reason = None
+            if t < self._last_time:
+                reason = "time_backwards"
+            elif t - self._last_time > self.max_gap_s:
+                reason = "gap"
+            if reason is not None:
+                events.append(Discontinuity(reason, self._last_time, t, self._frames))
+                self.reset()
+        if self._window_start is None:
+            self._window_start = t
+        self._last_time = t
+        self._frames += 1
+        self._sum += p
+        self._votes[int(np.argmax(p))] += 1
+        self._last_posterior = p.copy()
+        events.extend(self._risk_events(t, p))
+        if t - self._window_start >= self.window_s:
+            events.append(self._decide(t, early=False))
+            self._window_start = t
+            self._open_window()
+        return events
+
+    def flush(self) -> Optional[Decision]:
+        """The decision of the open, partial window (None if it has no frame); then reset."""
+        decision = None
+        if self._frames:
+            decision = self._decide(self._last_time, early=False)
+        self.reset()
+        return decision
+
+    def _risk_events(self, t, p):
+        out = []
+        for r, idx in self._risk_index.items():
+            if p[idx] >= self.risk_threshold[r]:
+                if self._run_start[r] is None:
+                    self._run_start[r] = t
+                if not self._run_fired[r] and t - self._run_start[r] >= self.risk_min_s[r]:
+                    self._run_fired[r] = True
+                    out.append(Decision(label=r, posterior=p.copy(),
+                                        window_start=self._run_start[r], window_end=t,
+                                        frame_count=self._frames, early=True,
+                                        confidence=float(p[idx])))
+            else:
+                self._run_start[r] = None
+                self._run_fired[r] = False
+        return out
+
+    def _decide(self, t, early):
+        mean = self._sum / self._frames
+        if self.rule == "final":
+            posterior = self._last_posterior
+            idx = int(np.argmax(posterior))
+        elif self.rule == "mean":
+            posterior = mean
+            idx = int(np.argmax(mean))
+        else:
+            posterior = mean
+            best = np.flatnonzero(self._votes == self._votes.max())
+            idx = int(best[np.argmax(mean[best])])
+        return Decision(label=self.class_names[idx], posterior=posterior.copy(),
+                        window_start=self._window_start, window_end=t,
+                        frame_count=self._frames, early=early,
+                        confidence=float(posterior[idx]))

@@ -1,0 +1,236 @@
+"""Base classifiers, AV and the DBMM (eq. 2.21-2.26)."""
+import warnings
+
+import numpy as np
+import pytest
+from sklearn.calibration import CalibratedClassifierCV
+from sklearn.datasets import make_classification
+from sklearn.naive_bayes import GaussianNB
+from sklearn.neighbors import KNeighborsClassifier
+
+from assisted_living.dbmm import (AverageEnsemble, DBMMEnsemble, DBMMFilter, entropy_weights,
+                                  make_base_classifier, platt_fit, posterior_entropy,
+                                  training_folds)
+
+
+@pytest.fixture(scope="module")
+def data():
+    x, y = make_classification(n_samples=900, n_features=12, n_informative=6, n_classes=3,
+                               n_clusters_per_class=1, random_state=0)
+    labels = np.array(["sit", "stand", "walk"])[y]
+    groups = np.arange(len(y)) // 30                   # 30 "sequences" of 30 frames
+    return x, labels, groups
+
+
+@pytest.fixture(scope="module")
+def fitted(data):
+    x, y, g = data
+    return {cal: DBMMEnsemble(calibrate=cal).fit(x, y, groups=g) for cal in (False, True)}
+
+
+# ------------------------------------------------------------ base classifiers
+def test_factory_builds_the_thesis_classifiers():
+    assert isinstance(make_base_classifier("NBC"), GaussianNB)
+    knn = make_base_classifier("kNN")
+    assert isinstance(knn, KNeighborsClassifier) and knn.n_neighbors == 20
+    svm = make_base_classifier("SVM")
+    assert isinstance(svm, CalibratedClassifierCV) and svm.ensemble is False
+    assert svm.estimator.kernel == "linear" and svm.estimator.C == 1.0
+    assert isinstance(make_base_classifier("NBC", calibrate=True), CalibratedClassifierCV)
+    with pytest.raises(ValueError):
+        make_base_classifier("ANN")
+
+
+def test_no_deprecation_warning_when_fitting(data):
+    x, y, g = data
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        make_base_classifier("SVM").fit(x[:200], y[:200]).predict_proba(x[:5])
+        DBMMEnsemble().fit(x[:300], y[:300], groups=g[:300]).predict_proba(x[:5])
+
+
+@pytest.mark.parametrize("calibrate", [False, True])
+def test_members_equal_scikit_learn(data, fitted, calibrate):
+    """The compiled members compute exactly what the scikit-learn estimators compute."""
+    x, y, g = data
+    ens = fitted[calibrate]
+    folds = training_folds(np.unique(y, return_inverse=True)[1], g, 5)
+    ours = ens.base_predict_proba(x[:200])
+    for i, name in enumerate(ens.base_names_):
+        reference = make_base_classifier(name, calibrate=calibrate, cv=folds).fit(x, y)
+        np.testing.assert_allclose(ours[i], reference.predict_proba(x[:200]), atol=1e-9,
+                                   err_msg=name)
+
+
+def test_single_row_path_equals_batch(fitted, data):
+    x = data[0]
+    ens = fitted[True]
+    batch = ens.base_predict_proba(x[:40])
+    rows = np.stack([ens.base_predict_proba_row(r) for r in x[:40]], axis=1)
+    np.testing.assert_allclose(rows, batch, atol=1e-12)
+    with pytest.raises(ValueError):
+        ens.base_predict_proba_row(x[0, :5])
+
+
+def test_platt_fit_matches_its_definition():
+    rng = np.random.default_rng(0)
+    s = rng.normal(size=400)
+    pos = rng.random(400) < 1 / (1 + np.exp(-3 * s))               # P(pos) = sigmoid(3 s)
+    a, b = platt_fit(s, pos)
+    assert a == pytest.approx(-3, abs=0.8) and abs(b) < 0.5
+
+
+def test_training_folds_never_split_a_group(data):
+    _x, y, g = data
+    for train, test in training_folds(y, g, 5):
+        assert not set(g[train]) & set(g[test])
+    assert len(training_folds(y, None, 5)) == 5
+
+
+# --------------------------------------------------------------- weights (fit)
+def test_initial_weights_sum_to_one_and_follow_eq_2_25(fitted):
+    for ens in fitted.values():
+        assert ens.weights_.sum() == pytest.approx(1.0)
+        np.testing.assert_allclose(ens.weights_, entropy_weights(ens.oof_entropy_))
+
+
+def test_entropy_weights_hand_checked():
+    # H = (0, 1, 1): [1 - 0, 1 - 1/2, 1 - 1/2] / 2 = (0.5, 0.25, 0.25)
+    np.testing.assert_allclose(entropy_weights([0.0, 1.0, 1.0]), [0.5, 0.25, 0.25])
+    np.testing.assert_allclose(entropy_weights([0.0, 0.0]), [0.5, 0.5])
+    np.testing.assert_allclose(entropy_weights([3.0]), [1.0])
+    assert posterior_entropy([0.5, 0.5]) == pytest.approx(np.log(2))
+    assert posterior_entropy([1.0, 0.0]) == 0.0
+
+
+def test_calibration_takes_weight_from_an_overconfident_naive_bayes():
+    """Copies of the same noisy feature make naive Bayes count it many times: posteriors
+    near 0/1 that are often wrong. The literal entropy weights reward that; calibration
+    (out-of-fold inside the training data) removes the reward."""
+    rng = np.random.default_rng(3)
+    y = rng.integers(0, 3, size=1200)
+    signal = y[:, None] + rng.normal(scale=1.2, size=(1200, 1))
+    x = np.hstack([signal + rng.normal(scale=0.05, size=(1200, 30)),
+                   rng.normal(size=(1200, 5))])
+    g = np.arange(1200) // 40
+    raw = DBMMEnsemble(calibrate=False).fit(x, y, groups=g)
+    cal = DBMMEnsemble(calibrate=True).fit(x, y, groups=g)
+    nbc = raw.base_names_.index("NBC")
+    assert raw.weights_[nbc] == raw.weights_.max()
+    assert cal.weights_[nbc] < raw.weights_[nbc]
+
+
+def test_weights_are_out_of_fold_not_fitted_on():
+    """On labels that are pure noise, kNN memorises nothing useful out-of-fold: its
+    calibrated posteriors sit near the class prior and its entropy near log(C)."""
+    rng = np.random.default_rng(4)
+    x = rng.normal(size=(600, 6))
+    y = rng.integers(0, 3, size=600)
+    ens = DBMMEnsemble(calibrate=True).fit(x, y, groups=np.arange(600) // 20)
+    assert np.all(ens.oof_entropy_ > 0.9 * np.log(3))
+    np.testing.assert_allclose(ens.weights_, 1 / 3, atol=0.02)
+
+
+def test_average_ensemble_is_the_mean(data):
+    x, y, g = data
+    av = AverageEnsemble(calibrate=True).fit(x, y, groups=g)
+    np.testing.assert_allclose(av.predict_proba(x[:10]), av.base_predict_proba(x[:10]).mean(0))
+    assert set(av.predict(x[:10])) <= set(y)
+
+
+def test_state_round_trip_without_pickle(fitted, data, tmp_path):
+    x = data[0]
+    ens = DBMMEnsemble(calibrate=True, knn_max_samples=300).fit(data[0], data[1], data[2])
+    assert ens.members_[2].train_x.shape[0] <= 310
+    params, arrays = ens.get_state()
+    np.savez(tmp_path / "m.npz", **arrays)
+    with np.load(tmp_path / "m.npz", allow_pickle=False) as loaded:
+        again = DBMMEnsemble.from_state(params, dict(loaded))
+    np.testing.assert_array_equal(again.base_predict_proba(x[:50]), ens.base_predict_proba(x[:50]))
+    np.testing.assert_array_equal(again.predict(x[:50]), ens.predict(x[:50]))
+    broken = dict(arrays, weights=np.array([1.0]))
+    with pytest.raises(ValueError):
+        DBMMEnsemble.from_state(params, broken)
+
+
+# ---------------------------------------------------------------------- filter
+def one_hot_ish(label, n_classes, confidence):
+    p = np.full(n_classes, (1 - confidence) / (n_classes - 1))
+    p[label] = confidence
+    return p
+
+
+def test_first_frame_equals_the_weighted_mixture(fitted, data):
+    ens = fitted[True]
+    base = ens.base_predict_proba(data[0][:1])                    # (n_base, 1, C)
+    post = ens.make_filter().update(base[:, 0])
+    np.testing.assert_allclose(post, ens.predict_proba(data[0][:1])[0], atol=1e-15)
+
+
+def test_posteriors_and_weights_sum_to_one(fitted, data):
+    ens = fitted[False]
+    post, w = ens.make_filter().filter_sequence(ens.base_predict_proba(data[0][:120]),
+                                                return_weights=True)
+    np.testing.assert_allclose(post.sum(axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(w.sum(axis=1), 1.0, atol=1e-12)
+    assert (post >= 0).all() and (w > 0).all()
+
+
+def test_filter_sequence_equals_the_update_loop(fitted, data):
+    ens = fitted[True]
+    base = ens.base_predict_proba(data[0][:80])
+    batch = ens.make_filter().filter_sequence(base)
+    f = ens.make_filter()
+    loop = np.array([f.update(base[:, t]) for t in range(base.shape[1])])
+    assert np.array_equal(batch, loop)
+
+
+def test_confident_right_classifier_gains_weight_uniform_one_loses():
+    n_classes, frames = 4, 30
+    f = DBMMFilter([1 / 3, 1 / 3, 1 / 3], memory=5, floor=0.01, weight_mixing=0.1)
+    for t in range(frames):
+        truth = (t // 10) % n_classes
+        confident = one_hot_ish(truth, n_classes, 0.95)
+        middling = one_hot_ish(truth, n_classes, 0.5)
+        uniform = np.full(n_classes, 1 / n_classes)
+        f.update(np.stack([confident, middling, uniform]))
+        if t < 5:
+            np.testing.assert_allclose(f.weights, 1 / 3)           # t <= s: initial weights
+    assert f.weights[0] > 1 / 3 > f.weights[2]
+    assert f.weights[0] > f.weights[1] > f.weights[2]
+    assert f.weights.sum() == pytest.approx(1.0)
+    assert f.weights[2] >= 0.1 / 3 - 1e-12                          # the mixing bound
+
+
+def test_class_switch_is_followed_within_bounded_frames():
+    n_classes = 5
+    inputs = [np.stack([one_hot_ish(0, n_classes, 1.0)] * 3)] * 100 \
+        + [np.stack([one_hot_ish(3, n_classes, 0.9)] * 3)] * 30
+    base = np.stack(inputs, axis=1)                                # (3, T, C)
+    guarded = DBMMFilter([0.2, 0.5, 0.3]).filter_sequence(base)
+    switch = np.argmax(np.argmax(guarded[100:], axis=1) == 3)
+    assert np.argmax(guarded[99]) == 0
+    assert 0 <= switch <= 3 and np.all(np.argmax(guarded[100 + switch:], axis=1) == 3)
+    literal = DBMMFilter([0.2, 0.5, 0.3], floor=0.0, weight_mixing=0.0).filter_sequence(base)
+    assert np.all(np.argmax(literal[100:], axis=1) == 0)          # locked in without the floor
+
+
+def test_filter_reset_and_bad_input():
+    f = DBMMFilter([0.5, 0.5])
+    p = np.stack([one_hot_ish(1, 3, 0.8), one_hot_ish(2, 3, 0.6)])
+    first = f.update(p)
+    f.update(p)
+    f.reset()
+    assert np.array_equal(f.update(p), first)
+    with pytest.raises(ValueError):
+        f.update(p[:1])
+    with pytest.raises(ValueError):
+        f.update(-p)
+    with pytest.raises(ValueError):
+        f.update(np.full((2, 3), np.nan))
+    with pytest.raises(ValueError):
+        DBMMFilter([0.5, 0.5], floor=0.5).update(p)               # floor above 1/C
+    with pytest.raises(ValueError):
+        DBMMFilter([0.0, 0.0])
+    zero_rows = f.update(np.zeros((2, 3)))                         # no information: uniform rows
+    assert np.isfinite(zero_rows).all() and zero_rows.sum() == pytest.approx(1.0)

@@ -1,0 +1,127 @@
+"""The streaming decision rule: windows, early risk decisions, discontinuities."""
+import numpy as np
+import pytest
+
+from assisted_living.decision import Decision, Discontinuity, WindowDecider
+
+CLASSES = ["standing still", "sitting down", "falling down", "running"]
+
+
+def post(label, confidence=0.9):
+    p = np.full(len(CLASSES), (1 - confidence) / (len(CLASSES) - 1))
+    p[CLASSES.index(label)] = confidence
+    return p
+
+
+def feed(decider, frames):
+    """frames: (timestamp, posterior) pairs -> every event, flattened."""
+    events = []
+    for t, p in frames:
+        events.extend(decider.update(t, p))
+    return events
+
+
+def test_one_decision_per_window_from_the_final_posterior():
+    d = WindowDecider(CLASSES, window_s=1.0)
+    frames = [(i / 10, post("standing still")) for i in range(10)]     # 0.0 .. 0.9
+    frames.append((1.0, post("sitting down", 0.6)))                    # closes the window
+    events = feed(d, frames)
+    assert len(events) == 1
+    dec = events[0]
+    assert isinstance(dec, Decision) and not dec.early
+    assert dec.label == "sitting down"                                 # argmax of the last one
+    assert (dec.window_start, dec.window_end, dec.frame_count) == (0.0, 1.0, 11)
+    assert dec.confidence == pytest.approx(0.6)
+    # The next window starts where this one ended: regular 1 s cadence.
+    events = feed(d, [(1.0 + i / 10, post("standing still")) for i in range(1, 11)])
+    assert [(e.window_start, e.window_end, e.frame_count) for e in events] == [(1.0, 2.0, 10)]
+
+
+def test_mean_and_vote_rules():
+    frames = [(0.0, post("sitting down", 0.4)), (0.1, post("sitting down", 0.4)),
+              (0.2, post("standing still", 0.99)), (1.0, post("running", 0.5))]
+    mean = feed(WindowDecider(CLASSES, window_s=1.0, rule="mean"), frames)[0]
+    vote = feed(WindowDecider(CLASSES, window_s=1.0, rule="vote"), frames)[0]
+    final = feed(WindowDecider(CLASSES, window_s=1.0, rule="final"), frames)[0]
+    assert mean.label == "standing still"
+    assert vote.label == "sitting down"                                 # 2 of 4 frames
+    assert final.label == "running"
+    np.testing.assert_allclose(mean.posterior, np.mean([p for _t, p in frames], axis=0))
+
+
+def test_risk_fires_early_once_per_run_after_its_minimum_time():
+    d = WindowDecider(CLASSES, risk_classes=["falling down"], window_s=5.0,
+                      risk_threshold=0.8, risk_min_s=0.3)
+    events = feed(d, [(0.0, post("standing still")), (0.1, post("falling down", 0.85)),
+                      (0.2, post("falling down", 0.9)), (0.3, post("falling down", 0.9))])
+    assert events == []                                                 # 0.2 s above: not yet
+    events = feed(d, [(0.4, post("falling down", 0.95))])              # 0.3 s above
+    assert len(events) == 1 and events[0].early and events[0].label == "falling down"
+    assert (events[0].window_start, events[0].window_end) == (0.1, 0.4)
+    assert feed(d, [(0.5, post("falling down", 0.95))]) == []          # same run: once
+    # It must drop below the threshold before it can fire again.
+    feed(d, [(0.6, post("falling down", 0.5))])
+    events = feed(d, [(0.7 + i / 10, post("falling down", 0.9)) for i in range(4)])
+    assert [e.early for e in events] == [True]
+    # The window still closes normally, with the ordinary rule.
+    events = feed(d, [(1.0 + i / 10, post("falling down", 0.9)) for i in range(41)])
+    assert len(events) == 1 and not events[0].early and events[0].window_end == 5.0
+
+
+def test_risk_below_threshold_or_interrupted_does_not_fire():
+    d = WindowDecider(CLASSES, risk_classes=["falling down", "running"], window_s=5.0,
+                      risk_threshold={"falling down": 0.8, "running": 0.95},
+                      risk_min_s={"falling down": 0.2, "running": 0.0})
+    events = feed(d, [(i / 10, post("falling down", 0.79)) for i in range(10)])
+    assert events == []
+    events = feed(d, [(1.0, post("falling down", 0.9)), (1.1, post("standing still")),
+                      (1.2, post("falling down", 0.9)), (1.3, post("falling down", 0.9))])
+    assert events == []                                                # the run restarted at 1.2
+    events = feed(d, [(1.4, post("running", 0.96))])                   # min 0 s: at once
+    assert [e.label for e in events] == ["running"]
+
+
+def test_time_backwards_and_gaps_reset_and_report():
+    d = WindowDecider(CLASSES, window_s=1.0, max_gap_s=0.5)
+    feed(d, [(0.0, post("standing still")), (0.1, post("standing still"))])
+    events = d.update(0.05, post("sitting down"))
+    assert len(events) == 1 and isinstance(events[0], Discontinuity)
+    assert (events[0].reason, events[0].dropped_frames) == ("time_backwards", 2)
+    assert d.frames_in_window == 1                                     # a new window opened
+    events = d.update(2.0, post("sitting down"))
+    assert [type(e) for e in events] == [Discontinuity] and events[0].reason == "gap"
+    # The window after a reset starts at the frame that opened it.
+    events = feed(d, [(2.0 + i / 10, post("sitting down")) for i in range(1, 11)])
+    assert len(events) == 1 and events[0].window_start == 2.0
+    assert d.update(3.0, post("sitting down")) == []                   # repeated stamp accepted
+
+
+def test_flush_and_reset():
+    d = WindowDecider(CLASSES, window_s=5.0)
+    assert d.flush() is None
+    feed(d, [(0.0, post("running")), (0.5, post("sitting down"))])
+    dec = d.flush()
+    assert dec.label == "sitting down" and dec.frame_count == 2
+    assert d.frames_in_window == 0 and d.flush() is None
+
+
+def test_bad_parameters_and_inputs():
+    with pytest.raises(ValueError):
+        WindowDecider(["a"])
+    with pytest.raises(ValueError):
+        WindowDecider(CLASSES, risk_classes=["flying"])
+    with pytest.raises(ValueError):
+        WindowDecider(CLASSES, window_s=0)
+    with pytest.raises(ValueError):
+        WindowDecider(CLASSES, rule="max")
+    with pytest.raises(ValueError):
+        WindowDecider(CLASSES, risk_classes=["running"], risk_threshold=1.5)
+    with pytest.raises(ValueError):
+        WindowDecider(CLASSES, risk_classes=["running"], risk_threshold={"falling down": 0.5})
+    d = WindowDecider(CLASSES)
+    with pytest.raises(ValueError):
+        d.update(0.0, np.ones(3) / 3)
+    with pytest.raises(ValueError):
+        d.update(float("nan"), post("running"))
+    with pytest.raises(ValueError):
+        d.update(0.0, np.full(4, np.nan))
