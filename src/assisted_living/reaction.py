@@ -374,6 +374,19 @@ class CallForHelp:
 
 
 @dataclass(frozen=True)
+class HelpAsked:
+    """The help question is asked about ``activity``: journal it, so a crash before the
+    answer does not lose the fall."""
+    activity: ActivityEvent
+
+
+@dataclass(frozen=True)
+class HelpDeclined:
+    """The person answered the help question with no (``answer``)."""
+    answer: str
+
+
+@dataclass(frozen=True)
 class StateChange:
     previous: str
     state: str
@@ -660,6 +673,7 @@ class ReactionMachine:
             self._stop_following(f"{event.label}: following interrupted", "", next_state=None)
         self._trigger = event
         self._set_state(ASKING, f"{event.label}: asking")
+        self._emit(HelpAsked(event))
         self._await(self._say(reaction.text or self.table.dialogue.question))
 
     def _await(self, uid):
@@ -683,6 +697,7 @@ class ReactionMachine:
             self._no_answer_at = self._now
             self._trigger = None
             self._set_state(MONITORING, f"answered {phrase!r}")
+            self._emit(HelpDeclined(phrase))
             self._say(self.table.dialogue.no_text)
         elif self._state == MONITORING and FOLLOW in intents:
             self._start_following(phrase)
@@ -750,17 +765,23 @@ class JournalError(OSError):
 INCIDENT = "incident"
 ACKNOWLEDGEMENT = "acknowledgement"
 NOTIFICATION = "notification"
+QUESTION = "question"
+ANSWER = "answer"
 _RECORD_FIELDS = {
     INCIDENT: ("id", "time", "activity", "answer", "reason"),
     ACKNOWLEDGEMENT: ("id", "time", "by"),
     NOTIFICATION: ("id", "time", "ok"),
+    QUESTION: ("id", "time", "activity"),
+    ANSWER: ("id", "time", "answer"),
 }
+RESTARTED_DURING_DIALOGUE = "the reaction node restarted during the help dialogue, no answer recorded"
 
 
 class IncidentJournal:
     """Append-only JSON-lines file: one record per line, each flushed and fsynced.
 
-    Records have a ``type`` (incident, acknowledgement, notification) and the incident ``id``.
+    Records have a ``type`` (question, answer, incident, acknowledgement, notification) and an
+    ``id`` (of the question or the incident).
     Reading reports each unreadable line (with its number) and keeps every other one.
     """
 
@@ -846,6 +867,13 @@ def _record_problem(record) -> str:
     return ""
 
 
+def unresolved_question_records(records: Sequence[dict]) -> List[dict]:
+    """The help questions with neither an answer record nor an incident that names them."""
+    resolved = {r["id"] for r in records if r["type"] == ANSWER}
+    resolved |= {r.get("question_id") for r in records if r["type"] == INCIDENT}
+    return [r for r in records if r["type"] == QUESTION and r["id"] not in resolved]
+
+
 def open_incident_records(records: Sequence[dict]) -> List[dict]:
     """The incident records with no acknowledgement after them, oldest first."""
     acknowledged = {r["id"] for r in records if r["type"] == ACKNOWLEDGEMENT}
@@ -881,6 +909,7 @@ class Incident:
     class_names: List[str] = field(default_factory=list)
     posteriors: List[float] = field(default_factory=list)
     decision_stamp: float = 0.0
+    question_id: str = ""             # the journaled help question that led to it
     restored: bool = False            # read back from the journal at start
     repeat: int = 0                   # alerts sent so far for this incident
     last_sent: Optional[float] = None  # machine clock of the last alert
@@ -890,7 +919,7 @@ class Incident:
                 "activity": self.activity, "answer": self.answer, "reason": self.reason,
                 "user_id": self.user_id, "confidence": self.confidence,
                 "class_names": list(self.class_names), "posteriors": list(self.posteriors),
-                "decision_stamp": self.decision_stamp}
+                "decision_stamp": self.decision_stamp, "question_id": self.question_id}
 
     @classmethod
     def from_record(cls, r: dict) -> "Incident":
@@ -899,7 +928,8 @@ class Incident:
                    confidence=float(r.get("confidence", 0.0)),
                    class_names=[str(x) for x in r.get("class_names", [])],
                    posteriors=[float(x) for x in r.get("posteriors", [])],
-                   decision_stamp=float(r.get("decision_stamp", 0.0)), restored=True)
+                   decision_stamp=float(r.get("decision_stamp", 0.0)),
+                   question_id=str(r.get("question_id", "")), restored=True)
 
     def payload(self) -> dict:
         """What the notifier gets: the record plus the alert's repeat count."""
@@ -907,6 +937,14 @@ class Incident:
         del data["type"]
         data.update(repeat=self.repeat, restored=self.restored)
         return data
+
+
+def _activity_fields(a: Optional[ActivityEvent]) -> dict:
+    if a is None:
+        return dict(activity="", user_id=0, confidence=0.0, class_names=[], posteriors=[],
+                    decision_stamp=0.0)
+    return dict(activity=a.label, user_id=a.user_id, confidence=a.confidence,
+                class_names=list(a.class_names), posteriors=list(a.posteriors), decision_stamp=a.stamp)
 
 
 class AlertBook:
@@ -928,13 +966,16 @@ class AlertBook:
         self.wall_clock = wall_clock
         self.id_factory = id_factory
         self._open: Dict[str, Incident] = {}
+        self._question = ""  # id of the help question asked and not yet resolved
 
     @property
     def open_incidents(self) -> List[Incident]:
         return list(self._open.values())
 
     def restore(self) -> List[str]:
-        """Load every unacknowledged incident of the journal; returns the skipped-line errors."""
+        """Load every unacknowledged incident of the journal, and turn every help question left
+        without answer or incident (the node died mid-dialogue) into a new incident, as silence
+        would have. Returns the skipped-line and journal errors."""
         records, errors = self.journal.read()
         for r in open_incident_records(records):
             try:
@@ -943,18 +984,52 @@ class AlertBook:
                 errors.append(f"{self.journal.path}: incident {r['id']}: unusable record ({e}), skipped")
                 continue
             self._open.setdefault(incident.id, incident)
+        for q in unresolved_question_records(records):
+            try:
+                fields = dict(activity=str(q["activity"]), user_id=int(q.get("user_id", 0)),
+                              confidence=float(q.get("confidence", 0.0)),
+                              class_names=[str(x) for x in q.get("class_names", [])],
+                              posteriors=[float(x) for x in q.get("posteriors", [])],
+                              decision_stamp=float(q.get("decision_stamp", 0.0)))
+            except (TypeError, ValueError) as e:
+                fields = dict(activity=str(q.get("activity", "")))
+                errors.append(f"{self.journal.path}: question {q['id']}: partly unusable ({e})")
+            wall = float(self.wall_clock())
+            incident = Incident(id=self.id_factory(wall), time=wall, answer="",
+                                reason=RESTARTED_DURING_DIALOGUE, question_id=q["id"], restored=True,
+                                **fields)
+            self._open[incident.id] = incident
+            error = self._append(incident.to_record())
+            if error:
+                errors.append(error)
         return errors
 
-    def raise_incident(self, call: CallForHelp) -> Tuple[Incident, str]:
-        """Journal a new incident; returns it and a journal error ("" when written)."""
+    def open_question(self, activity: ActivityEvent) -> Tuple[str, str]:
+        """Journal that the help question is asked about ``activity``; returns its id and a
+        journal error ("" when written). The next incident or ``close_question`` resolves it."""
         wall = float(self.wall_clock())
-        a = call.activity
-        incident = Incident(id=self.id_factory(wall), time=wall, activity=a.label if a else "",
-                            answer=call.answer, reason=call.reason,
-                            user_id=a.user_id if a else 0, confidence=a.confidence if a else 0.0,
-                            class_names=list(a.class_names) if a else [],
-                            posteriors=list(a.posteriors) if a else [],
-                            decision_stamp=a.stamp if a else 0.0)
+        self._question = self.id_factory(wall)
+        record = {"type": QUESTION, "id": self._question, "time": wall, "time_iso": _iso_utc(wall),
+                  **_activity_fields(activity)}
+        return self._question, self._append(record)
+
+    def close_question(self, answer: str) -> str:
+        """Journal the 'no' answer to the open question (nothing if none is open)."""
+        if not self._question:
+            return ""
+        wall = float(self.wall_clock())
+        record = {"type": ANSWER, "id": self._question, "time": wall, "time_iso": _iso_utc(wall),
+                  "answer": answer}
+        self._question = ""
+        return self._append(record)
+
+    def raise_incident(self, call: CallForHelp) -> Tuple[Incident, str]:
+        """Journal a new incident (resolving the open question); returns it and a journal error
+        ("" when written)."""
+        wall = float(self.wall_clock())
+        incident = Incident(id=self.id_factory(wall), time=wall, answer=call.answer, reason=call.reason,
+                            question_id=self._question, **_activity_fields(call.activity))
+        self._question = ""
         self._open[incident.id] = incident
         return incident, self._append(incident.to_record())
 

@@ -392,6 +392,15 @@ def test_yes_calls_for_help(table, answer):
     assert _says(effects) == [table.dialogue.yes_text] and Listen(False) in effects
 
 
+def test_the_question_and_a_no_are_reported_for_the_journal(table):
+    d = Driver(table)
+    asked = d.activity("falling down")
+    [help_asked] = _of(asked, rx.HelpAsked)
+    assert help_asked.activity.label == "falling down" and help_asked.activity.posteriors == (0.9, 0.1)
+    d.done(asked, dt=1.0)
+    assert _of(d.hear("no", dt=1.0), rx.HelpDeclined) == [rx.HelpDeclined("no")]
+
+
 def test_no_keeps_monitoring_and_is_not_asked_again_at_once(table):
     d = Driver(table)
     d.to_waiting()

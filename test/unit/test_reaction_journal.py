@@ -195,6 +195,42 @@ def test_restart_restores_and_resends_unacknowledged_alerts(tmp_path):
     assert third.restore() == [errors[0]] and third.open_incidents == []
 
 
+def test_a_crash_during_the_help_dialogue_becomes_an_incident_at_restart(tmp_path):
+    path = tmp_path / "j.jsonl"
+    book = _book(path)
+    qid, error = book.open_question(_call().activity)
+    assert error == "" and _lines(path)[-1] == {
+        "type": "question", "id": qid, "time": _lines(path)[-1]["time"], "time_iso": _lines(path)[-1]["time_iso"],
+        "activity": "falling down", "user_id": 3, "confidence": 0.83, "class_names": ["falling down", "walking"],
+        "posteriors": [0.83, 0.17], "decision_stamp": 1234.5}
+    # killed before any answer: the restart calls for help, as silence would have
+    again = AlertBook(IncidentJournal(path), 60.0)
+    assert again.restore() == []
+    [incident] = again.open_incidents
+    assert incident.reason == rx.RESTARTED_DURING_DIALOGUE and incident.answer == ""
+    assert incident.question_id == qid and incident.restored and incident.posteriors == [0.83, 0.17]
+    assert [r["type"] for r in _lines(path)] == ["question", "incident"]
+    # a second restart does not turn the same question into a second incident
+    third = AlertBook(IncidentJournal(path), 60.0)
+    third.restore()
+    assert [i.id for i in third.open_incidents] == [incident.id]
+
+
+def test_answered_questions_are_not_incidents_at_restart(tmp_path):
+    path = tmp_path / "j.jsonl"
+    book = _book(path)
+    book.open_question(_call().activity)
+    assert book.close_question("no") == ""
+    assert book.close_question("no") == ""  # nothing open: nothing written
+    qid, _ = book.open_question(_call().activity)
+    incident, _ = book.raise_incident(_call("yes"))
+    assert incident.question_id == qid and _lines(path)[-1]["question_id"] == qid
+    book.acknowledge(incident.id)
+    assert [r["type"] for r in _lines(path)] == ["question", "answer", "question", "incident", "acknowledgement"]
+    again = AlertBook(IncidentJournal(path), 60.0)
+    assert again.restore() == [] and again.open_incidents == []
+
+
 def test_a_journal_that_cannot_be_written_never_stops_the_alert(tmp_path):
     class BrokenJournal(IncidentJournal):
         def append(self, record):
