@@ -1,0 +1,313 @@
+"""Skeletons from a hand-filled tf2 buffer: both frames exact, user policy, lost users, invalid joints."""
+import math
+
+import numpy as np
+import pytest
+import tf2_ros
+from geometry_msgs.msg import TransformStamped
+
+from assisted_living.mock.fake_tracker import torso_rotations
+from assisted_living.skeleton import OPENNI15
+from assisted_living.tracking import (LOST, NS_PER_S, TRACKED, ListenerConfig, SkeletonTracker,
+                                      TfSkeletonReader, choose_user, matrix_quaternion,
+                                      quaternion_matrix, ros_time, sides_look_swapped,
+                                      skeleton_from_msg, skeleton_to_msg, tracker_frame_bases)
+from skeleton_fixtures import walking_in_place
+
+SENSOR = "openni_depth_frame"
+T0 = 1_700_000_000 * NS_PER_S  # a realistic epoch stamp, to catch float-seconds rounding
+TICK = NS_PER_S // 30
+TORSO = OPENNI15.torso_index
+# tf2_py stores stamps as double seconds: at epoch times that is ~0.1 us, not 1 ns.
+STAMP_TOL_NS = 1000
+
+
+def _msg(child, stamp_ns, translation, rotation, parent=SENSOR):
+    m = TransformStamped()
+    m.header.frame_id = parent
+    m.header.stamp = ros_time(stamp_ns)
+    m.child_frame_id = child
+    m.transform.translation.x, m.transform.translation.y, m.transform.translation.z = map(
+        float, translation)
+    (m.transform.rotation.x, m.transform.rotation.y, m.transform.rotation.z,
+     m.transform.rotation.w) = map(float, rotation)
+    return m
+
+
+def fill(buffer, uid, positions, rotation, stamp_ns, skip=(), bases=OPENNI15.joint_names):
+    for j, name in enumerate(bases):
+        if j not in skip:
+            buffer.set_transform(_msg(f"{name}_{uid}", stamp_ns, positions[j], rotation), "test")
+
+
+def new_buffer():
+    return tf2_ros.Buffer(debug=False)
+
+
+class DuckBuffer:
+    """A tf buffer stand-in with only lookup_transform and all_frames_as_string (allows NaN)."""
+
+    def __init__(self):
+        self.frames = {}
+
+    def set_transform(self, msg, authority):
+        self.frames[msg.child_frame_id] = msg
+
+    def lookup_transform(self, target, source, time):
+        if source not in self.frames or self.frames[source].header.frame_id != target:
+            raise LookupError(source)
+        return self.frames[source]
+
+    def all_frames_as_string(self):
+        return "".join(f"Frame {c} exists with parent {m.header.frame_id}.\n"
+                       for c, m in self.frames.items())
+
+
+def test_both_frames_are_exact_from_a_tf2_buffer():
+    seq = walking_in_place(12)
+    rotations = torso_rotations(seq)
+    buffer = new_buffer()
+    reader = TfSkeletonReader()
+    for i in range(len(seq)):
+        fill(buffer, 3, seq.positions[i], rotations[i], T0 + i * TICK)
+        frame = reader.read(buffer, 3).frame
+        assert abs(frame.stamp_ns - (T0 + i * TICK)) < STAMP_TOL_NS and frame.user_id == 3
+        assert frame.valid.all()
+        np.testing.assert_allclose(frame.positions, seq.positions[i], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(frame.positions_torso, seq.positions_torso[i], rtol=0, atol=1e-9)
+
+
+def test_torso_frame_by_hand():
+    # Torso at (2, 0, 0), turned +90 deg about z: its x axis is the sensor's y.
+    q = [0.0, 0.0, math.sin(math.pi / 4), math.cos(math.pi / 4)]
+    positions = np.zeros((15, 3))
+    positions[:] = [2.0, 0.0, 0.0]
+    positions[OPENNI15.index("head")] = [2.0, 0.0, 0.5]
+    positions[OPENNI15.index("left_hand")] = [2.0, 1.0, 0.0]
+    positions[OPENNI15.index("right_hand")] = [3.0, 0.0, 0.0]
+    buffer = new_buffer()
+    fill(buffer, 1, positions, q, T0)
+    frame = TfSkeletonReader().read(buffer, 1).frame
+    np.testing.assert_allclose(frame.positions_torso[OPENNI15.index("head")], [0, 0, 0.5], atol=1e-12)
+    np.testing.assert_allclose(frame.positions_torso[OPENNI15.index("left_hand")], [1, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(frame.positions_torso[OPENNI15.index("right_hand")], [0, -1, 0], atol=1e-12)
+    np.testing.assert_allclose(frame.positions_torso[TORSO], 0.0, atol=1e-12)
+    np.testing.assert_allclose(frame.torso_rotation, q, atol=1e-15)
+
+
+def test_quaternion_helpers_round_trip():
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        q = q if q[3] >= 0 else -q
+        np.testing.assert_allclose(matrix_quaternion(quaternion_matrix(q)), q, atol=1e-12)
+
+
+def test_user_ids_come_from_frame_names_only():
+    seq = walking_in_place(1)
+    for buffer in (new_buffer(), DuckBuffer()):
+        fill(buffer, 1, seq.positions[0], [0, 0, 0, 1], T0)
+        fill(buffer, 12, seq.positions[0], [0, 0, 0, 1], T0)
+        buffer.set_transform(_msg("head", T0, [1, 0, 0], [0, 0, 0, 1]), "t")        # default user
+        buffer.set_transform(_msg("base_link_7", T0, [1, 0, 0], [0, 0, 0, 1]), "t")  # not a joint
+        buffer.set_transform(_msg("left_hand_x", T0, [1, 0, 0], [0, 0, 0, 1]), "t")
+        assert TfSkeletonReader().discover_user_ids(buffer) == [1, 12]
+    prefixed = TfSkeletonReader(frame_prefix="kinect/")
+    buffer = new_buffer()
+    fill(buffer, 4, seq.positions[0], [0, 0, 0, 1], T0, bases=[f"kinect/{b}" for b in OPENNI15.joint_names])
+    assert prefixed.discover_user_ids(buffer) == [4]
+    assert prefixed.read(buffer, 4).frame.valid.all()
+
+
+def test_choose_user_policy():
+    assert choose_user(None, {}) is None
+    assert choose_user(None, {1: 3.0, 2: 2.0}) == 2                 # closest
+    assert choose_user(1, {1: 3.0, 2: 2.0}) == 1                    # keep the current one
+    assert choose_user(5, {1: 3.0, 2: 2.0}) == 2                    # current gone: closest
+    assert choose_user(None, {4: 2.0, 3: 2.0}) == 3                 # tie: lowest id
+    assert choose_user(1, {1: 3.0, 2: 2.0}, pinned=2) == 2          # pinned wins
+    assert choose_user(None, {1: 3.0}, pinned=2) is None            # pinned absent: nobody
+
+
+def test_invalid_joints_missing_stale_and_nan():
+    seq = walking_in_place(3)
+    reader = TfSkeletonReader()
+    head, hand, foot = OPENNI15.index("head"), OPENNI15.index("left_hand"), OPENNI15.index("right_foot")
+    buffer = new_buffer()
+    fill(buffer, 1, seq.positions[0], [0, 0, 0, 1], T0)
+    # tick 1 lacks the left hand (stale: stays at tick 0); the head frame never existed for user 2
+    fill(buffer, 1, seq.positions[1], [0, 0, 0, 1], T0 + TICK, skip=(hand,))
+    frame = reader.read(buffer, 1).frame
+    assert not frame.valid[hand] and frame.valid.sum() == 14
+    assert np.all(frame.positions[hand] == 0) and np.all(frame.positions_torso[hand] == 0)
+    np.testing.assert_array_equal(frame.positions[frame.valid], seq.positions[1][frame.valid])
+    fill(buffer, 2, seq.positions[0], [0, 0, 0, 1], T0, skip=(head,))
+    frame = reader.read(buffer, 2).frame
+    assert not frame.valid[head] and frame.valid.sum() == 14
+    # NaN never reaches the frame (tf2 itself refuses NaN, so use a buffer that keeps it)
+    duck = DuckBuffer()
+    positions = seq.positions[2].copy()
+    positions[foot] = [np.nan, 1.0, 1.0]
+    fill(duck, 1, positions, [0, 0, 0, 1], T0)
+    duck.set_transform(_msg("head_1", T0, [1.0, np.inf, 0.0], [0, 0, 0, 1]), "t")
+    frame = reader.read(duck, 1).frame
+    assert not frame.valid[foot] and not frame.valid[head] and frame.valid.sum() == 13
+    assert np.isfinite(frame.positions).all() and np.isfinite(frame.positions_torso).all()
+
+
+def test_torso_missing_drops_the_frame():
+    seq = walking_in_place(2)
+    reader = TfSkeletonReader()
+    buffer = new_buffer()
+    fill(buffer, 1, seq.positions[0], [0, 0, 0, 1], T0, skip=(TORSO,))
+    result = reader.read(buffer, 1)
+    assert result.frame is None and result.dropped and "torso" in result.reason
+    # torso present at tick 0 but not updated at tick 1: tick 1 is dropped, not mixed
+    fill(buffer, 1, seq.positions[0], [0, 0, 0, 1], T0)
+    fill(buffer, 1, seq.positions[1], [0, 0, 0, 1], T0 + TICK, skip=(TORSO,))
+    assert reader.read(buffer, 1, can_wait=True).pending
+    result = reader.read(buffer, 1)
+    assert result.frame is None and result.dropped and "older" in result.reason
+    # a NaN torso (duck buffer) is dropped too
+    duck = DuckBuffer()
+    positions = seq.positions[0].copy()
+    positions[TORSO] = np.nan
+    fill(duck, 1, positions, [0, 0, 0, 1], T0)
+    assert reader.read(duck, 1).dropped
+
+
+def test_half_arrived_tick_waits_then_marks_stale():
+    seq = walking_in_place(2)
+    reader = TfSkeletonReader()
+    hand = OPENNI15.index("left_hand")
+    buffer = new_buffer()
+    fill(buffer, 1, seq.positions[0], [0, 0, 0, 1], T0)
+    fill(buffer, 1, seq.positions[1], [0, 0, 0, 1], T0 + TICK, skip=(hand,))
+    young = reader.read(buffer, 1, can_wait=True)
+    assert young.pending and young.frame is None
+    old = reader.read(buffer, 1)
+    assert old.frame is not None and not old.frame.valid[hand]
+    # the tracker waits settle_time from when it first sees the tick, then publishes it
+    buffer = new_buffer()
+    tracker = SkeletonTracker(reader, settle_time=0.01)
+    fill(buffer, 1, seq.positions[0], [0, 0, 0, 1], T0)
+    assert tracker.update(buffer, T0 + 1).frame is not None
+    fill(buffer, 1, seq.positions[1], [0, 0, 0, 1], T0 + TICK, skip=(hand,))
+    seen = T0 + TICK + NS_PER_S // 20      # arrives late (transport delay): still waits
+    assert tracker.update(buffer, seen).frame is None
+    assert tracker.update(buffer, seen + NS_PER_S // 200).frame is None
+    frame = tracker.update(buffer, seen + NS_PER_S // 50).frame
+    assert frame is not None and not frame.valid[hand] and frame.valid.sum() == 14
+    assert tracker.update(buffer, seen + NS_PER_S // 25).frame is None     # once only
+
+
+def test_sides_parameter_swaps_left_and_right():
+    seq = walking_in_place(1)
+    # a tracker that names the person's left joints right_* (openni_tracker forks)
+    published = tracker_frame_bases(sides="swapped")
+    assert published[OPENNI15.index("left_hand")] == "right_hand"
+    buffer = new_buffer()
+    fill(buffer, 1, seq.positions[0], [0, 0, 0, 1], T0, bases=published)
+    as_published = TfSkeletonReader().read(buffer, 1).frame
+    swapped = TfSkeletonReader(sides="swapped").read(buffer, 1).frame
+    np.testing.assert_array_equal(swapped.positions, seq.positions[0])
+    np.testing.assert_array_equal(as_published.positions,
+                                  seq.positions[0][OPENNI15.mirror_permutation()])
+    assert sides_look_swapped(swapped) is False      # facing the sensor, left is at -y
+    assert sides_look_swapped(as_published) is True
+    with pytest.raises(ValueError):
+        tracker_frame_bases(sides="mirror")
+
+
+def _tracker(**kwargs):
+    return SkeletonTracker(TfSkeletonReader(), **kwargs)
+
+
+def test_each_tick_comes_out_once_and_lost_after_timeout():
+    seq = walking_in_place(5)
+    buffer = new_buffer()
+    tracker = _tracker(lost_timeout=0.3)
+    stamp = T0
+    fill(buffer, 1, seq.positions[0], [0, 0, 0, 1], stamp)
+    first = tracker.update(buffer, stamp + 1000)
+    assert first.frame is not None and [c.state for c in first.changes] == [TRACKED]
+    assert tracker.update(buffer, stamp + 2000).frame is None        # same tick: not again
+    fill(buffer, 1, seq.positions[1], [0, 0, 0, 1], stamp + TICK)
+    assert abs(tracker.update(buffer, stamp + TICK + 1000).frame.stamp_ns - (stamp + TICK)) < STAMP_TOL_NS
+    last = stamp + TICK
+    # no new tf: still tracked just under the timeout, lost just over it, never a frame again
+    almost = tracker.update(buffer, last + int(0.29 * NS_PER_S))
+    assert almost.frame is None and not almost.changes and tracker.state == TRACKED
+    lost = tracker.update(buffer, last + int(0.31 * NS_PER_S))
+    assert [c.state for c in lost.changes] == [LOST] and lost.changes[0].user_id == 1
+    assert lost.frame is None and tracker.state == LOST
+    assert tracker.update(buffer, last + NS_PER_S).frame is None
+    # the user comes back: tracked again with fresh frames
+    fill(buffer, 1, seq.positions[2], [0, 0, 0, 1], last + 2 * NS_PER_S)
+    back = tracker.update(buffer, last + 2 * NS_PER_S + 1000)
+    assert back.frame is not None and [c.state for c in back.changes] == [TRACKED]
+
+
+def test_a_second_user_does_not_steal_the_stream():
+    near = walking_in_place(1, distance=1.5)
+    far = walking_in_place(1, distance=3.0)
+    buffer = new_buffer()
+    tracker = _tracker()
+    fill(buffer, 1, far.positions[0], [0, 0, 0, 1], T0)
+    assert tracker.update(buffer, T0 + 1).frame.user_id == 1
+    for k in range(1, 5):                                 # user 2 appears, closer to the sensor
+        fill(buffer, 1, far.positions[0], [0, 0, 0, 1], T0 + k * TICK)
+        fill(buffer, 2, near.positions[0], [0, 0, 0, 1], T0 + k * TICK)
+        out = tracker.update(buffer, T0 + k * TICK + 1)
+        assert out.frame.user_id == 1
+    assert tracker.visible_user_ids == (1, 2) and tracker.status.reason == "visible users changed"
+    # user 1 vanishes: after the timeout the stream switches, LOST first, then TRACKED 2
+    for k in range(5, 20):
+        fill(buffer, 2, near.positions[0], [0, 0, 0, 1], T0 + k * TICK)
+    out = tracker.update(buffer, T0 + 19 * TICK + 1)
+    assert [(c.state, c.user_id) for c in out.changes] == [(LOST, 1), (TRACKED, 2)]
+    assert out.frame.user_id == 2
+
+
+def test_pinned_user_and_closest_first_choice():
+    near = walking_in_place(1, distance=1.5)
+    far = walking_in_place(1, distance=3.0)
+    buffer = new_buffer()
+    fill(buffer, 1, far.positions[0], [0, 0, 0, 1], T0)
+    fill(buffer, 2, near.positions[0], [0, 0, 0, 1], T0)
+    assert _tracker().update(buffer, T0 + 1).frame.user_id == 2
+    pinned = _tracker(pinned_user_id=1)
+    assert pinned.update(buffer, T0 + 1).frame.user_id == 1
+    nobody = _tracker(pinned_user_id=7)
+    out = nobody.update(buffer, T0 + 1)
+    assert out.frame is None and nobody.state == LOST and "pinned user 7" in out.changes[-1].reason
+
+
+def test_listener_config_validation():
+    cfg = ListenerConfig.from_params({"lost_timeout": 0.5, "pinned_user_id": 2, "sides": "swapped"})
+    assert cfg.make_tracker().pinned_user_id == 2
+    for bad in ({"lost_timeout": -1}, {"poll_rate": 10}, {"sides": "left"}, {"pinned_user_id": -3},
+                {"nonsense": 1}, {"lost_timeout": 0.01}, {"joint_frames": {"nose": "nose"}}):
+        with pytest.raises(ValueError) as err:
+            ListenerConfig.from_params(bad)
+        assert list(bad)[0] in str(err.value) or "frame" in str(err.value)
+
+
+def test_skeleton_message_round_trip_and_no_nan():
+    seq = walking_in_place(1)
+    buffer = new_buffer()
+    fill(buffer, 5, seq.positions[0], torso_rotations(seq)[0], T0 + 123, skip=(0,))
+    frame = TfSkeletonReader().read(buffer, 5).frame
+    frame.positions[1] = np.nan            # a bug upstream must still not publish NaN
+    msg = skeleton_to_msg(frame)
+    assert msg.header.stamp.secs * NS_PER_S + msg.header.stamp.nsecs == frame.stamp_ns
+    assert abs(frame.stamp_ns - (T0 + 123)) < STAMP_TOL_NS
+    assert msg.header.frame_id == SENSOR and list(msg.joint_names) == list(OPENNI15.joint_names)
+    values = [v for p in msg.positions + msg.positions_torso for v in (p.x, p.y, p.z)]
+    assert all(math.isfinite(v) for v in values)
+    back = skeleton_from_msg(msg)
+    assert back.stamp_ns == frame.stamp_ns and back.user_id == 5
+    ok = frame.valid & np.isfinite(frame.positions).all(axis=1)
+    np.testing.assert_array_equal(back.positions[ok], frame.positions[ok])
+    np.testing.assert_array_equal(back.positions_torso[ok], frame.positions_torso[ok])
