@@ -10,6 +10,8 @@ import sys
 SUBCOMMANDS = {
     # name: (module, one-line help)
     "evaluate": ("assisted_living.cmd_evaluate", "cross-validate the classifiers on a dataset, or run a fixed model"),
+    "train": ("assisted_living.cmd_train", "train an activity model on a dataset and write its directory"),
+    "benchmark": ("assisted_living.cmd_benchmark", "time features, streaming DBMM, model load and training"),
     "reactions": ("assisted_living.reaction", "check a reaction table, list the incident journal"),
 }
 

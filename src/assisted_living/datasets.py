@@ -32,7 +32,7 @@ from typing import Dict, Iterable, List, Optional, Sequence as SequenceType, Tup
 
 import numpy as np
 
-from .sequence_io import Sequence, SequenceFormatError, read_sequences
+from .sequence_io import Sequence, SequenceFormatError, iter_sequence_files, read_sequence
 from .skeleton import KINECT20, KINECT20_TO_OPENNI15_INDEX, OPENNI15
 
 DATA_ENV = "ASSISTED_LIVING_DATA"
@@ -515,7 +515,6 @@ def load_project(data_dir, joints: Optional[int] = None) -> List[Sequence]:
     folder = pathlib.Path(data_dir) if data_dir else data_root(None) / "project"
     if not folder.is_dir():
         raise FileNotFoundError(f"project recordings folder {folder} not found (pass --data-dir)")
-    from .sequence_io import iter_sequence_files, read_sequence
     sequences = []
     for path in iter_sequence_files(folder):
         seq = read_sequence(path)

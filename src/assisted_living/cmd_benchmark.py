@@ -1,0 +1,133 @@
+"""`assisted-living benchmark`: the four speed figures of the recognition core.
+
+1. batch feature extraction, frames/s;
+2. per-frame latency of the streaming path (features + normaliser + base classifiers +
+   DBMM filter + decision rule), median and p99, on one core (BLAS limited to 1 thread):
+   wall-clock, and the thread's CPU time, which other processes on a loaded machine do
+   not inflate;
+3. model load time;
+4. training time.
+
+The data are the UTKinect recordings when present (--dataset), else synthetic random-walk
+skeletons, so the command runs anywhere. Numbers depend on the machine and its load: run
+it on an idle machine (the figures in docs/results.md say which).
+"""
+import pathlib
+import sys
+import tempfile
+import time
+
+
+def add_arguments(parser):
+    parser.add_argument("--dataset", default="auto", choices=("auto", "synthetic", "utkinect", "cad60",
+                                                              "msr_action3d", "project"),
+                        help="data to time on (auto: utkinect if present, else synthetic)")
+    parser.add_argument("--data-dir")
+    parser.add_argument("--model", help="time this model directory instead of training one")
+    parser.add_argument("--frames", type=int, default=3000, help="streaming frames to time")
+    parser.add_argument("--feature-set", default="thesis")
+    parser.add_argument("--joints", type=int, choices=(15, 20), default=15)
+    parser.add_argument("--window", type=int, default=10)
+
+
+def synthetic_sequences(joint_model: str, n_sequences: int = 8, n_frames: int = 300, seed: int = 0):
+    """Random-walk skeletons around a standing pose, two labels: timing data only."""
+    import numpy as np
+    from .sequence_io import Sequence
+    from .skeleton import get_joint_model
+    model = get_joint_model(joint_model)
+    rng = np.random.default_rng(seed)
+    base = rng.normal(scale=0.3, size=(model.n_joints, 3)) + [2.5, 0.0, 1.0]
+    seqs = []
+    for i in range(n_sequences):
+        drift = np.cumsum(rng.normal(scale=0.01 * (1 + i % 2), size=(n_frames, model.n_joints, 3)), axis=0)
+        seqs.append(Sequence.from_sensor_positions(
+            base + drift, subject=f"s{i % 4}", activity=("walking", "standing still")[i % 2],
+            joint_model=joint_model, rate_hz=30.0))
+    return seqs
+
+
+def run(args) -> int:
+    from threadpoolctl import threadpool_limits
+    with threadpool_limits(1):  # one core: BLAS single-threaded
+        return _run(args)
+
+
+def _run(args) -> int:
+    import numpy as np
+    from . import datasets
+    from .features import FeatureExtractor
+    from .model import ActivityModel, StreamingRecognizer
+
+    name = args.dataset
+    if name == "auto":
+        try:
+            datasets.dataset_dir("utkinect", args.data_dir)
+            name = "utkinect"
+        except FileNotFoundError:
+            name = "synthetic"
+    if name == "synthetic":
+        seqs = synthetic_sequences("openni15" if args.joints == 15 else "kinect20")
+    else:
+        seqs = datasets.load_dataset(name, args.data_dir, joints=args.joints)
+    lines = {}
+    print(f"data: {name}, {len(seqs)} sequences, {sum(len(s) for s in seqs)} frames, "
+          f"{seqs[0].joint_model}, feature set {args.feature_set}, t_w {args.window}; one core")
+
+    extractor = FeatureExtractor(seqs[0].joint_model, window=args.window, rate_hz=seqs[0].rate_hz,
+                                 feature_set=args.feature_set)
+    extractor.transform_sequence(seqs[0])  # warm-up
+    start = time.perf_counter()
+    n = 0
+    for seq in seqs:
+        extractor.transform_sequence(seq)
+        n += len(seq)
+    batch_s = time.perf_counter() - start
+    lines[1] = (f"1. batch features: {n / batch_s:,.0f} frames/s ({n} frames in {batch_s:.2f} s, "
+          f"{extractor.n_features} features)")
+
+    with tempfile.TemporaryDirectory() as tmp:
+        if args.model:
+            model_dir = pathlib.Path(args.model)
+            lines[4] = "4. training time: not measured (--model given)"
+        else:
+            start = time.perf_counter()
+            model = ActivityModel.fit(seqs, window=args.window, rate_hz=seqs[0].rate_hz,
+                                      feature_set=args.feature_set)
+            train_s = time.perf_counter() - start
+            model_dir = model.save(pathlib.Path(tmp) / "model")
+            frames = model.manifest["training_data"]["frames"]
+            lines[4] = (f"4. training time: {train_s:.2f} s ({frames} frames, {len(model.classes)} classes, "
+                  "features included)")
+        start = time.perf_counter()
+        model = ActivityModel.load(model_dir)
+        load_s = time.perf_counter() - start
+        lines[3] = (f"3. model load: {1000 * load_s:.1f} ms ({model_dir})")
+
+    seq = max(seqs, key=len) if seqs[0].joint_model == model.joint_model else None
+    if seq is None:
+        seqs = synthetic_sequences(model.joint_model)
+        seq = seqs[0]
+    recognizer = StreamingRecognizer(model)
+    latencies, cpu_times = [], []
+    stamp = 0.0
+    period = 1.0 / float(model.feature_params["rate_hz"])
+    while len(latencies) < args.frames + 50:
+        for i in range(len(seq)):
+            stamp += period  # continuous stamps, so the stream never breaks
+            t0, c0 = time.perf_counter(), time.thread_time()
+            recognizer.push(seq.positions[i], seq.valid[i], stamp)
+            latencies.append(time.perf_counter() - t0)
+            cpu_times.append(time.thread_time() - c0)
+            if len(latencies) >= args.frames + 50:
+                break
+    lat = np.array(latencies[50:]) * 1000.0
+    cpu = np.array(cpu_times[50:]) * 1000.0
+    lines[2] = (f"2. streaming features + DBMM per frame: median {np.median(lat):.3f} ms, "
+          f"p99 {np.percentile(lat, 99):.3f} ms wall; CPU median {np.median(cpu):.3f} ms, "
+          f"p99 {np.percentile(cpu, 99):.3f} ms; over {len(lat)} frames "
+          f"(kNN holds {len(model.ensemble.members_[-1].train_y) if model.ensemble.base_names_[-1] == 'kNN' else 0} rows)")
+    for key in sorted(lines):
+        print(lines[key])
+    sys.stdout.flush()
+    return 0

@@ -1,0 +1,198 @@
+"""`assisted-living evaluate`: cross-validate the classifiers on a dataset, or run a fixed model.
+
+Cross-validation (thesis chapter 5.1):
+  assisted-living evaluate --dataset utkinect --protocol loso --out artifacts/eval/utk
+Fixed model (issue 4), no retraining:
+  assisted-living evaluate --model models/default --dataset cad60 \\
+      --map 'still=standing still,talking on the phone=talking on the phone' --out DIR
+Writes DIR/results.json, DIR/confusion_<method>.png and prints a Markdown table.
+"""
+import pathlib
+import sys
+import time
+
+from . import datasets, evaluation
+
+MSR_SETS = ("AS1", "AS2", "AS3")
+
+
+def add_arguments(parser):
+    parser.add_argument("--dataset", required=True, choices=datasets.DATASETS)
+    parser.add_argument("--data-dir", help="folder of the datasets, or of this dataset "
+                        f"(default: ${datasets.DATA_ENV}, else ../shared/datasets)")
+    parser.add_argument("--protocol", choices=evaluation.PROTOCOLS,
+                        help="default: new-person (cad60, project), loso (utkinect), "
+                             "cross-subject (msr_action3d)")
+    parser.add_argument("--methods", default=",".join(evaluation.METHODS),
+                        help="comma-separated subset of NBC,SVM,kNN,AV,DBMM")
+    parser.add_argument("--joints", type=int, choices=(15, 20),
+                        help="15 maps 20-joint data to the OpenNI joints (default: native)")
+    parser.add_argument("--classes", help="comma-separated labels to keep (default: cad60 the "
+                        "12 activities, others every label); applied after --map")
+    parser.add_argument("--map", help="'dataset label=class,...': rename labels (cross-"
+                        "validation) or map them to the model's classes (--model)")
+    parser.add_argument("--action-set", default="all", choices=MSR_SETS + ("all",),
+                        help="msr_action3d: one action set or all three (default)")
+    parser.add_argument("--msr-version", default="real_world", choices=("real_world", "screen"))
+    parser.add_argument("--window", type=int, help="t_w in frames (default: 1 on utkinect, "
+                        "else 1/3 s)")
+    parser.add_argument("--feature-set", default="thesis", help="thesis (default) or extended")
+    parser.add_argument("--smooth-span", type=int, default=11,
+                        help="moving-average span of eq. 3.8, 1 = off (default 11)")
+    parser.add_argument("--no-calibrate", dest="calibrate", action="store_false",
+                        help="use the base classifiers' raw probabilities")
+    parser.add_argument("--memory", type=int, default=5, help="DBMM memory s (default 5)")
+    parser.add_argument("--jobs", type=int, default=1, help="folds in parallel (default 1)")
+    parser.add_argument("--cache-dir", default=None,
+                        help="feature cache (default artifacts/cache/features; 'none' = off)")
+    parser.add_argument("--model", help="evaluate this trained model directory unchanged")
+    parser.add_argument("--out", help="output folder (default artifacts/eval/<dataset>)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+
+
+def _repo() -> pathlib.Path:
+    return pathlib.Path(__file__).resolve().parents[2]
+
+
+def load_sequences(args, joints=None):
+    """The dataset's sequences with --map and --classes applied (cross-validation mode)."""
+    options = {}
+    if args.dataset == "msr_action3d":
+        options["version"] = args.msr_version
+    seqs = datasets.load_dataset(args.dataset, args.data_dir, joints=joints or args.joints, **options)
+    return seqs
+
+
+def _relabel(seqs, mapping):
+    if not mapping:
+        return seqs
+    for seq in seqs:
+        seq.labels = seq.labels.copy()
+        for i, label in enumerate(seq.labels):
+            seq.labels[i] = mapping.get(str(label), label)
+        seq.activity = mapping.get(seq.activity, seq.activity)
+    return seqs
+
+
+def _cross_validation(args, methods, out_dir) -> int:
+    started = time.time()
+    protocol = args.protocol or evaluation.DEFAULT_PROTOCOL[args.dataset]
+    seqs = _relabel(load_sequences(args), evaluation.parse_label_map(args.map))
+    if args.classes:
+        classes = [c.strip() for c in args.classes.split(",") if c.strip()]
+    elif args.dataset == "cad60":
+        classes = list(datasets.CAD60_ACTIVITIES)
+    else:
+        classes = None
+    if classes is not None:
+        seqs = [s for s in seqs if any(str(l) in classes for l in s.labels)]
+        if not seqs:
+            raise SystemExit(f"no sequence has a label among {classes}")
+    rate = float(seqs[0].rate_hz)
+    window = args.window or evaluation.default_window(args.dataset, rate)
+    config = evaluation.FeatureConfig(window=window, feature_set=args.feature_set,
+                                      smooth_span=args.smooth_span)
+    cache = None if (args.cache_dir or "").lower() == "none" else \
+        (args.cache_dir or _repo() / "artifacts" / "cache" / "features")
+    t0 = time.time()
+    feats = evaluation.sequence_features(seqs, config, cache_dir=cache, progress=not args.quiet)
+    feature_seconds = time.time() - t0
+    groups = [("all", list(range(len(seqs))))]
+    if args.dataset == "msr_action3d":
+        sets = MSR_SETS if args.action_set == "all" else (args.action_set,)
+        groups = [(name, [i for i, s in enumerate(seqs)
+                          if int(s.extra["action_number"]) in datasets.MSR_ACTION_SETS[name]])
+                  for name in sets]
+    results = {
+        "mode": "cross-validation", "dataset": args.dataset, "protocol": protocol,
+        "feature_set": args.feature_set, "joint_model": seqs[0].joint_model,
+        "n_features": int(feats[0].shape[1]),
+        "parameters": {"window": window, "smooth_span": args.smooth_span,
+                       "calibrate": args.calibrate, "memory": args.memory,
+                       "normaliser": "min-max of the training folds, test values clipped to [0, 1]",
+                       "base_classifiers": "GaussianNB; linear SVC C=1 one-vs-one, Platt scaling; "
+                                           "kNN k=20", "label_map": args.map or "",
+                       "msr_version": args.msr_version if args.dataset == "msr_action3d" else None,
+                       "rate_hz": sorted({float(s.rate_hz) for s in seqs})},
+        "data_dir": str(datasets.data_root(args.data_dir)),
+        "sequences": len(seqs), "frames": int(sum(len(s) for s in seqs)),
+        "library_versions": evaluation.library_versions(),
+    }
+    per_group = {}
+    tables = []
+    for name, index in groups:
+        cv = evaluation.cross_validate([seqs[i] for i in index], [feats[i] for i in index],
+                                       protocol, methods=methods, calibrate=args.calibrate,
+                                       memory=args.memory, classes=classes,
+                                       n_jobs=args.jobs, progress=not args.quiet)
+        per_group[name] = {"classes": cv.classes, "methods": cv.methods, "folds": cv.folds,
+                           "per_fold_accuracy": cv.per_fold}
+        suffix = "" if len(groups) == 1 else f"_{name}"
+        label = f"{args.dataset} {protocol}" + ("" if len(groups) == 1 else f" {name}")
+        for method, metrics in cv.methods.items():
+            evaluation.plot_confusion(out_dir / f"confusion_{method}{suffix}.png", metrics["confusion"],
+                                      cv.classes, f"{method}, {label} (% of true-class frames)")
+        tables.append(evaluation.markdown_table(cv.methods, label))
+    if len(groups) == 1:
+        results.update(per_group["all"])
+    else:
+        results["action_sets"] = per_group
+        results["folds"] = sum(g["folds"] for g in per_group.values())
+        results["methods"] = {
+            m: {key: float(sum(g["methods"][m][key] for g in per_group.values()) / len(per_group))
+                for key in ("accuracy", "precision", "recall", "sequence_accuracy")}
+            for m in methods}
+        tables.append(evaluation.markdown_table(results["methods"], f"{args.dataset} {protocol} "
+                                                f"mean of {', '.join(per_group)}"))
+    results["wall_time_s"] = time.time() - started
+    results["feature_time_s"] = feature_seconds
+    path = evaluation.write_results(out_dir, results)
+    print("\n\n".join(tables))
+    print(f"\n{results['folds']} folds, {results['sequences']} sequences, {results['frames']} "
+          f"frames, {results['wall_time_s']:.1f} s; wrote {path}")
+    return 0
+
+
+def run(args) -> int:
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    unknown = [m for m in methods if m not in evaluation.METHODS]
+    if unknown:
+        print(f"evaluate: unknown methods {unknown}; known: {', '.join(evaluation.METHODS)}",
+              file=sys.stderr)
+        return 2
+    out_dir = pathlib.Path(args.out) if args.out else _repo() / "artifacts" / "eval" / args.dataset
+    out_dir.mkdir(parents=True, exist_ok=True)
+    try:
+        if args.model:
+            return _fixed_model(args, out_dir)
+        return _cross_validation(args, methods, out_dir)
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"evaluate: {exc}", file=sys.stderr)
+        return 1
+
+
+def _fixed_model(args, out_dir) -> int:
+    from .model import ActivityModel
+    started = time.time()
+    model = ActivityModel.load(args.model)
+    joints = 15 if model.joint_model == "openni15" else 20
+    if args.dataset == "cad60" and joints == 20:
+        raise ValueError(f"model {args.model} uses 20 joints; CAD-60 has 15")
+    seqs = load_sequences(args, joints=joints)
+    mapping = evaluation.parse_label_map(args.map)
+    results = evaluation.evaluate_model(model, seqs, mapping, progress=not args.quiet)
+    results.update({"dataset": args.dataset, "model": str(args.model),
+                    "data_dir": str(datasets.data_root(args.data_dir)),
+                    "library_versions": evaluation.library_versions()})
+    metrics = results["methods"]["model"]
+    if metrics.get("frames"):
+        evaluation.plot_confusion(out_dir / "confusion_model.png", metrics["confusion"],
+                                  results["classes"], f"model {pathlib.Path(args.model).name} on "
+                                  f"{args.dataset} (% of true-class frames)")
+    results["wall_time_s"] = time.time() - started
+    path = evaluation.write_results(out_dir, results)
+    print(evaluation.markdown_table(results["methods"], f"model on {args.dataset}"))
+    print(evaluation.false_alarm_table(results))
+    print(f"\n{results['sequences']} sequences, {results['hours_scanned']:.3f} h scanned, "
+          f"{results['wall_time_s']:.1f} s; wrote {path}")
+    return 0

@@ -1,0 +1,85 @@
+"""`assisted-living train`: fit an activity model on a dataset and write its directory.
+
+  assisted-living train --dataset project --data-dir recordings/ --out models/mine
+  assisted-living train --dataset cad60 --classes 'still,talking on the phone,working on computer' \\
+      --map 'still=standing still' --out artifacts/models/cad60-robot
+
+A model trained on a public dataset is derived from that data: keep it out of the
+repository (artifacts/ is git-ignored). The shipped default model is trained on synthetic
+data (issue 4).
+"""
+import pathlib
+import sys
+import time
+
+from . import datasets, evaluation
+
+
+def add_arguments(parser):
+    parser.add_argument("--dataset", required=True, choices=datasets.DATASETS)
+    parser.add_argument("--data-dir", help="folder of the datasets, or of this dataset / the "
+                        ".alseq files (project)")
+    parser.add_argument("--out", required=True, help="model directory to write")
+    parser.add_argument("--joints", type=int, choices=(15, 20),
+                        help="15 maps 20-joint data to the OpenNI joints (default: native)")
+    parser.add_argument("--classes", help="comma-separated classes to train (default: every "
+                        "label; cad60: the 12 activities); applied after --map")
+    parser.add_argument("--map", help="'dataset label=class,...' renames labels first")
+    parser.add_argument("--risk-classes", help="comma-separated risk classes (default: "
+                        "falling down, running, jumping among the classes)")
+    parser.add_argument("--window", type=int, help="t_w in frames (default: 1 on utkinect, else 1/3 s)")
+    parser.add_argument("--feature-set", default="thesis", help="thesis (default) or extended")
+    parser.add_argument("--smooth-span", type=int, default=1,
+                        help="moving average on the training features (default 1 = off, as "
+                             "the online recogniser does not smooth)")
+    parser.add_argument("--no-calibrate", dest="calibrate", action="store_false")
+    parser.add_argument("--memory", type=int, default=5, help="DBMM memory s (default 5)")
+    parser.add_argument("--knn-max-samples", type=int,
+                        help="keep at most this many kNN training rows (bounds size and latency)")
+    parser.add_argument("--description", default="", help="free text for the manifest")
+    parser.add_argument("--quiet", action="store_true")
+
+
+def run(args) -> int:
+    from .cmd_evaluate import _relabel
+    from .model import ActivityModel
+    started = time.time()
+    try:
+        seqs = datasets.load_dataset(args.dataset, args.data_dir, joints=args.joints)
+        seqs = _relabel(seqs, evaluation.parse_label_map(args.map))
+        if args.classes:
+            classes = [c.strip() for c in args.classes.split(",") if c.strip()]
+        elif args.dataset == "cad60":
+            classes = list(datasets.CAD60_ACTIVITIES)
+        else:
+            classes = None
+        if classes is not None:
+            seqs = [s for s in seqs if any(str(l) in classes for l in s.labels)]
+        if not seqs:
+            raise ValueError(f"no training sequence has a label among {classes}")
+        rate = float(seqs[0].rate_hz)
+        window = args.window or evaluation.default_window(args.dataset, rate)
+        risk = [c.strip() for c in args.risk_classes.split(",")] if args.risk_classes else None
+        extra = {} if args.knn_max_samples is None else {"knn_max_samples": args.knn_max_samples}
+        model = ActivityModel.fit(seqs, window=window, rate_hz=rate, feature_set=args.feature_set,
+                                  classes=classes, risk_classes=risk, calibrate=args.calibrate,
+                                  memory=args.memory, smooth_span=args.smooth_span,
+                                  description=args.description or f"trained on {args.dataset}",
+                                  progress=not args.quiet, **extra)
+        model.manifest["training_time_s"] = time.time() - started
+        model.manifest["training_data"]["dataset"] = args.dataset
+        model.manifest["training_data"]["data_dir"] = str(datasets.data_root(args.data_dir))
+        model.manifest["training_data"]["label_map"] = args.map or ""
+        out = model.save(pathlib.Path(args.out))
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"train: {exc}", file=sys.stderr)
+        return 1
+    metrics = model.manifest["training_metrics"]
+    print(f"wrote {out}: {len(model.classes)} classes {model.classes}, risk {model.risk_classes}, "
+          f"{model.extractor().n_features} {model.feature_set} features ({model.joint_model}), "
+          f"initial weights " + ", ".join(f"{n} {w:.3f}" for n, w in
+                                          zip(model.ensemble.base_names_, model.initial_weights)))
+    print(f"training frames {model.manifest['training_data']['frames']}, DBMM accuracy on them "
+          f"{100 * metrics['DBMM_frame_accuracy']:.2f}% (optimistic), "
+          f"{model.manifest['training_time_s']:.1f} s")
+    return 0

@@ -1,0 +1,369 @@
+"""A trained activity model (features + normaliser + DBMM + classes) saved without pickle,
+and the per-frame ``StreamingRecognizer`` shared by the online node and offline streaming
+evaluation.
+
+A model directory holds three files:
+
+* ``model.json``: format version, the feature parameters (joint model, t_w, rate,
+  feature set and its version, feature count and a digest of the feature names), the
+  class list, the risk classes, the DBMM parameters and initial weights, the decision
+  rule's parameters, and the SHA-256 of ``arrays.npz``;
+* ``arrays.npz``: plain numeric arrays (normaliser minimum and maximum, the compiled base
+  classifiers of :meth:`DBMMEnsemble.get_state`), read with ``allow_pickle=False``;
+* ``manifest.json``: what the model was trained on, library versions, date, command,
+  and the metrics seen on the training data (for people, not read back).
+
+Loading executes no code from the files: JSON and ``np.load(allow_pickle=False)`` only,
+then reconstruction (``DBMMEnsemble.from_state``, ``MinMaxNormalizer.from_arrays``). A
+model made with another feature version, another feature layout, or (when the caller
+says which it needs) another joint model is refused with a :class:`ModelError`; so is a
+missing, incomplete or corrupt directory.
+"""
+import datetime
+import hashlib
+import json
+import pathlib
+import sys
+from typing import Dict, List, Mapping, Optional, Sequence as SequenceType
+
+import numpy as np
+
+from . import features as features_module
+from .activities import RISK_ACTIVITIES
+from .dbmm import DBMMEnsemble
+from .decision import WindowDecider
+from .features import FeatureExtractor, StreamingFeatureExtractor
+from .preprocessing import MinMaxNormalizer, moving_average
+from .sequence_io import Sequence, atomic_write_text
+
+MODEL_FORMAT = "assisted_living activity model"
+MODEL_FORMAT_VERSION = 1
+FEATURE_VERSION = str(getattr(features_module, "FEATURE_VERSION", "1"))
+"""Version of the feature computation a model is made with (features.FEATURE_VERSION
+when the features module defines one)."""
+DEFAULT_DECISION = {"window_s": 5.0, "risk_threshold": 0.7, "risk_min_s": 0.5,
+                    "max_gap_s": 1.0, "rule": "final"}
+_FILES = ("model.json", "arrays.npz", "manifest.json")
+
+
+class ModelError(ValueError):
+    """A model directory that cannot be used; the message says which and why."""
+
+
+def _names_digest(names: SequenceType[str]) -> str:
+    return hashlib.sha256("\n".join(names).encode()).hexdigest()[:16]
+
+
+def _file_digest(path: pathlib.Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+class ActivityModel:
+    """Everything needed to turn skeleton frames into activity posteriors.
+
+    Build with :meth:`fit` (training) or :meth:`load`; ``save(dir)`` writes a model
+    directory. Attributes: ``feature_params`` (``FeatureExtractor.params()``),
+    ``normalizer`` (fitted MinMaxNormalizer), ``ensemble`` (fitted DBMMEnsemble),
+    ``classes`` (its ``classes_`` order, the order of every posterior), ``risk_classes``,
+    ``decision_params`` (WindowDecider keyword arguments), ``smooth_span`` (the moving
+    average used on the training features; 1 for online models), ``manifest``.
+    """
+
+    def __init__(self, feature_params: Mapping[str, object], normalizer: MinMaxNormalizer,
+                 ensemble: DBMMEnsemble, risk_classes: SequenceType[str] = (),
+                 decision_params: Optional[Mapping[str, object]] = None, smooth_span: int = 1,
+                 manifest: Optional[Mapping[str, object]] = None):
+        self.feature_params = dict(feature_params)
+        self.normalizer = normalizer
+        self.ensemble = ensemble
+        self.classes = [str(c) for c in ensemble.classes_]
+        unknown = [r for r in risk_classes if r not in self.classes]
+        if unknown:
+            raise ValueError(f"risk classes {unknown} are not among the classes {self.classes}")
+        self.risk_classes = list(risk_classes)
+        self.decision_params = dict(DEFAULT_DECISION if decision_params is None else decision_params)
+        self.smooth_span = int(smooth_span)
+        self.manifest = dict(manifest or {})
+        n_features = self.extractor().n_features
+        if normalizer.n_features_in_ != n_features or ensemble.n_features_in_ != n_features:
+            raise ValueError(f"feature count mismatch: extractor {n_features}, normaliser "
+                             f"{normalizer.n_features_in_}, ensemble {ensemble.n_features_in_}")
+
+    # ---------------------------------------------------------------- properties
+    @property
+    def joint_model(self) -> str:
+        return str(self.feature_params["joint_model"])
+
+    @property
+    def feature_set(self) -> str:
+        return str(self.feature_params["feature_set"])
+
+    @property
+    def initial_weights(self) -> np.ndarray:
+        return np.asarray(self.ensemble.weights_, dtype=float)
+
+    def extractor(self) -> FeatureExtractor:
+        return FeatureExtractor(**self.feature_params)
+
+    def streaming_extractor(self) -> StreamingFeatureExtractor:
+        return StreamingFeatureExtractor(**self.feature_params)
+
+    def make_decider(self, **overrides) -> WindowDecider:
+        params = dict(self.decision_params)
+        params.update(overrides)
+        return WindowDecider(self.classes, self.risk_classes, **params)
+
+    # ---------------------------------------------------------------- training
+    @classmethod
+    def fit(cls, sequences: SequenceType[Sequence], window: int = 10,
+            rate_hz: Optional[float] = None, feature_set: str = "thesis",
+            classes: Optional[SequenceType[str]] = None,
+            risk_classes: Optional[SequenceType[str]] = None, calibrate: bool = True,
+            memory: int = 5, smooth_span: int = 1, decision_params=None,
+            description: str = "", progress: bool = False, **ensemble_params) -> "ActivityModel":
+        """Train on ``sequences`` (frame labels ``seq.labels``; frames whose label is not in
+        ``classes``, default every label, are left out).
+
+        All sequences must share one joint model. ``rate_hz`` (default: the first
+        sequence's) is the extractor's nominal rate; time stamps are used when present.
+        ``smooth_span`` 1 (default) trains on unsmoothed features, as the streaming
+        recogniser sees them (the thesis smoothed offline data only). ``risk_classes``
+        default: the thesis's risk activities that are among the classes. The calibration
+        folds inside the training data never split a subject (``seq.subject``).
+        """
+        from tqdm import tqdm
+        if not sequences:
+            raise ValueError("no training sequences")
+        joint_models = {s.joint_model for s in sequences}
+        if len(joint_models) != 1:
+            raise ValueError(f"training sequences mix joint models {sorted(joint_models)}")
+        joint_model = joint_models.pop()
+        rate = float(rate_hz if rate_hz is not None else sequences[0].rate_hz)
+        extractor = FeatureExtractor(joint_model, window=window, rate_hz=rate, feature_set=feature_set)
+        all_labels = sorted({str(l) for s in sequences for l in s.labels})
+        classes = list(classes) if classes is not None else all_labels
+        xs, ys, groups = [], [], []
+        subjects = sorted({s.subject for s in sequences})
+        for seq in tqdm(sequences, desc="features", unit="seq", disable=not progress, leave=False):
+            feats = extractor.transform_sequence(seq)
+            if smooth_span > 1:
+                feats = moving_average(feats, span=smooth_span)
+            keep = np.isin(seq.labels.astype(str), classes)
+            xs.append(feats[keep])
+            ys.append(seq.labels.astype(str)[keep])
+            groups.append(np.full(int(keep.sum()), subjects.index(seq.subject)))
+        x = np.concatenate(xs)
+        y = np.concatenate(ys)
+        if len(x) == 0:
+            raise ValueError(f"no training frame has a label among {classes}")
+        missing = sorted(set(classes) - set(y))
+        if missing:
+            raise ValueError(f"no training frame of the classes {missing}")
+        normalizer = MinMaxNormalizer().fit(x)
+        ensemble = DBMMEnsemble(calibrate=calibrate, memory=memory, **ensemble_params)
+        ensemble.fit(normalizer.transform(x), y.astype(object),
+                     groups=np.concatenate(groups) if len(subjects) > 1 else None)
+        if risk_classes is None:
+            risk_classes = [r for r in RISK_ACTIVITIES if r in classes]
+        manifest = {
+            "description": description,
+            "training_data": {"sequences": len(sequences), "frames": int(len(x)),
+                              "subjects": subjects, "classes": classes,
+                              "frames_per_class": {c: int(np.sum(y == c)) for c in classes},
+                              "sources": sorted({s.extra.get("dataset", s.source.split(" ")[0])
+                                                 for s in sequences})},
+        }
+        model = cls(extractor.params(), normalizer, ensemble, risk_classes=risk_classes,
+                    decision_params=decision_params, smooth_span=smooth_span, manifest=manifest)
+        model.manifest["training_metrics"] = model._training_metrics(xs, ys)
+        return model
+
+    def _training_metrics(self, xs, ys) -> Dict[str, float]:
+        """Frame accuracy on the training frames (optimistic by construction)."""
+        correct = {name: 0 for name in self.ensemble.base_names_ + ("AV", "DBMM")}
+        total = 0
+        dbmm_filter = self.ensemble.make_filter()
+        for x, y in zip(xs, ys):
+            if not len(x):
+                continue
+            base = self.ensemble.base_predict_proba(self.normalizer.transform(x))
+            classes = np.asarray(self.classes)
+            for i, name in enumerate(self.ensemble.base_names_):
+                correct[name] += int(np.sum(classes[base[i].argmax(axis=1)] == y))
+            correct["AV"] += int(np.sum(classes[base.mean(axis=0).argmax(axis=1)] == y))
+            correct["DBMM"] += int(np.sum(classes[dbmm_filter.filter_sequence(base).argmax(axis=1)] == y))
+            total += len(y)
+        return {f"{name}_frame_accuracy": c / total for name, c in correct.items()}
+
+    # ---------------------------------------------------------------- prediction
+    def features(self, seq: Sequence) -> np.ndarray:
+        """Normalised features of a whole sequence, as training saw them."""
+        feats = self.extractor().transform_sequence(seq)
+        if self.smooth_span > 1:
+            feats = moving_average(feats, span=self.smooth_span)
+        return self.normalizer.transform(feats)
+
+    def posteriors(self, seq: Sequence) -> np.ndarray:
+        """(T, C) DBMM posteriors of a whole sequence (batch path)."""
+        base = self.ensemble.base_predict_proba(self.features(seq))
+        return self.ensemble.make_filter().filter_sequence(base)
+
+    # ---------------------------------------------------------------- persistence
+    def save(self, directory) -> pathlib.Path:
+        """Write the model directory (created if needed; files replaced atomically)."""
+        from .evaluation import library_versions
+        directory = pathlib.Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        params, arrays = self.ensemble.get_state()
+        arrays = dict(arrays)
+        arrays["normalizer.min"] = self.normalizer.min_
+        arrays["normalizer.max"] = self.normalizer.max_
+        tmp = directory / ".arrays.tmp.npz"
+        with open(tmp, "wb") as f:
+            np.savez(f, **{k: np.asarray(v) for k, v in arrays.items()})
+        tmp.replace(directory / "arrays.npz")
+        extractor = self.extractor()
+        spec = {
+            "format": MODEL_FORMAT, "format_version": MODEL_FORMAT_VERSION,
+            "features": dict(self.feature_params, feature_version=FEATURE_VERSION,
+                             n_features=extractor.n_features,
+                             feature_names_digest=_names_digest(extractor.feature_names()),
+                             smooth_span=self.smooth_span),
+            "classes": self.classes, "risk_classes": self.risk_classes,
+            "initial_weights": {n: float(w) for n, w in zip(self.ensemble.base_names_,
+                                                            self.ensemble.weights_)},
+            "ensemble": params,
+            "normalizer": {"clip": bool(self.normalizer.clip),
+                           "constant_tol": float(self.normalizer.constant_tol)},
+            "decision": self.decision_params,
+            "arrays_sha256": _file_digest(directory / "arrays.npz"),
+        }
+        manifest = dict(self.manifest)
+        manifest.setdefault("created", datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
+        manifest["library_versions"] = library_versions()
+        manifest.setdefault("command", " ".join(sys.argv))
+        atomic_write_text(directory / "manifest.json", json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+        atomic_write_text(directory / "model.json", json.dumps(spec, indent=2) + "\n")
+        return directory
+
+    @classmethod
+    def load(cls, directory, joint_model: Optional[str] = None) -> "ActivityModel":
+        """Read a model directory; ``joint_model`` (e.g. ``"openni15"``) refuses others."""
+        directory = pathlib.Path(directory)
+        if not directory.is_dir():
+            raise ModelError(f"model directory {directory} does not exist")
+        missing = [f for f in _FILES if not (directory / f).is_file()]
+        if missing:
+            raise ModelError(f"model directory {directory} is incomplete: missing {', '.join(missing)}")
+        try:
+            spec = json.loads((directory / "model.json").read_text(encoding="utf-8"))
+            manifest = json.loads((directory / "manifest.json").read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise ModelError(f"model {directory}: unreadable JSON: {exc}") from None
+        if not isinstance(spec, dict) or spec.get("format") != MODEL_FORMAT:
+            raise ModelError(f"model {directory}: model.json is not an {MODEL_FORMAT}")
+        if spec.get("format_version") != MODEL_FORMAT_VERSION:
+            raise ModelError(f"model {directory}: format version {spec.get('format_version')!r}, "
+                             f"this library reads {MODEL_FORMAT_VERSION}")
+        try:
+            feats = dict(spec["features"])
+            version = str(feats.pop("feature_version"))
+            n_features = int(feats.pop("n_features"))
+            names_digest = feats.pop("feature_names_digest")
+            smooth_span = int(feats.pop("smooth_span", 1))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ModelError(f"model {directory}: model.json lacks feature information ({exc})") from None
+        if version != FEATURE_VERSION:
+            raise ModelError(f"model {directory} was made with feature version {version}, this "
+                             f"library computes version {FEATURE_VERSION}: retrain the model")
+        if joint_model is not None and feats.get("joint_model") != joint_model:
+            raise ModelError(f"model {directory} is for joint model {feats.get('joint_model')!r}, "
+                             f"not {joint_model!r}: use a model trained on {joint_model} skeletons")
+        try:
+            extractor = FeatureExtractor(**feats)
+        except (TypeError, ValueError) as exc:
+            raise ModelError(f"model {directory}: bad feature parameters: {exc}") from None
+        if extractor.n_features != n_features or \
+                _names_digest(extractor.feature_names()) != names_digest:
+            raise ModelError(f"model {directory}: its {feats.get('feature_set')!r} features "
+                             f"({n_features}) differ from this library's ({extractor.n_features}): "
+                             "retrain the model")
+        if _file_digest(directory / "arrays.npz") != spec.get("arrays_sha256"):
+            raise ModelError(f"model {directory}: arrays.npz does not match its checksum (corrupt "
+                             "or replaced file)")
+        try:
+            with np.load(directory / "arrays.npz", allow_pickle=False) as data:
+                arrays = {k: data[k] for k in data.files}
+            normalizer = MinMaxNormalizer.from_arrays(arrays.pop("normalizer.min"),
+                                                      arrays.pop("normalizer.max"),
+                                                      **spec.get("normalizer", {}))
+            ensemble = DBMMEnsemble.from_state(spec["ensemble"], arrays)
+            model = cls(feats, normalizer, ensemble, risk_classes=spec.get("risk_classes", []),
+                        decision_params=spec.get("decision"), smooth_span=smooth_span,
+                        manifest=manifest)
+            model.make_decider()  # validates the decision parameters
+        except (KeyError, TypeError, ValueError, OSError) as exc:
+            raise ModelError(f"model {directory}: inconsistent contents: {exc}") from None
+        if model.classes != list(spec.get("classes", [])):
+            raise ModelError(f"model {directory}: class list of model.json and arrays.npz differ")
+        return model
+
+
+class StreamingRecognizer:
+    """Per-frame recognition with a model: features, normaliser, base classifiers, DBMM
+    filter and the window decision rule, in that order (no moving average: online).
+
+    ``push(positions (J, 3), valid (J,), stamp) -> posterior (C,)`` in ``classes`` order;
+    the decisions and discontinuities the frame triggered are in ``last_events``. A time
+    stamp going backwards or jumping by more than the decider's ``max_gap_s`` restarts
+    the features and the DBMM recursion before the frame is used (the decider reports the
+    discontinuity). ``flush()`` decides the open window (end of an offline sequence);
+    ``reset()`` forgets everything (a new person).
+    """
+
+    def __init__(self, model: ActivityModel, **decision_overrides):
+        self.model = model
+        self.classes = model.classes
+        self._features = model.streaming_extractor()
+        self._filter = model.ensemble.make_filter()
+        self.decider = model.make_decider(**decision_overrides)
+        self._normalizer = model.normalizer
+        self._ensemble = model.ensemble
+        self._n_joints = self._features.model.n_joints
+        self.reset()
+
+    def reset(self) -> None:
+        self._features.reset()
+        self._filter.reset()
+        self.decider.reset()
+        self._last_stamp: Optional[float] = None
+        self.last_events: List[object] = []
+        self.posterior: Optional[np.ndarray] = None
+
+    def push(self, positions, valid, stamp: float) -> np.ndarray:
+        positions = np.asarray(positions, dtype=float)
+        if positions.shape != (self._n_joints, 3):
+            raise ValueError(f"the model expects ({self._n_joints}, 3) joint positions "
+                             f"({self.model.joint_model}), got {positions.shape}")
+        stamp = float(stamp)
+        if self._last_stamp is not None and (stamp < self._last_stamp or
+                                             stamp - self._last_stamp > self.decider.max_gap_s):
+            self._features.reset()
+            self._filter.reset()
+        feats = self._features.push(positions, valid, stamp)
+        x = self._normalizer.transform(feats)
+        posterior = self._filter.update(self._ensemble.base_predict_proba_row(x))
+        self.last_events = self.decider.update(stamp, posterior)
+        self._last_stamp = stamp
+        self.posterior = posterior
+        return posterior
+
+    def flush(self):
+        """The open window's decision (or None); the recogniser then starts afresh."""
+        decision = self.decider.flush()
+        self.reset()
+        return decision

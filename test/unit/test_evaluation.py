@@ -1,0 +1,189 @@
+"""Evaluation: protocols, metrics, outputs, the fixed-model mode, smoke runs on real slices."""
+import json
+
+import numpy as np
+import pytest
+
+from assisted_living import datasets, evaluation
+from assisted_living.model import ActivityModel, StreamingRecognizer
+
+from conftest import require_dataset
+from test_model import synthetic_dataset, synthetic_sequence
+
+
+class _Stub:
+    def __init__(self, subject, recording):
+        self.subject = subject
+        self.extra = {"recording": recording}
+
+
+def test_protocol_folds():
+    seqs = [_Stub(f"s{s:02d}", f"s{s:02d}_e{e}") for s in range(1, 11) for e in (1, 2)]
+    loso = evaluation.make_folds(seqs, "loso")
+    assert len(loso) == 20 and all(len(f.test) == 1 for f in loso)
+    person = evaluation.make_folds(seqs, "new-person")
+    assert len(person) == 10 and all(len(f.test) == 2 and len(f.train) == 18 for f in person)
+    (cross,) = evaluation.make_folds(seqs, "cross-subject")
+    assert {seqs[i].subject for i in cross.train} == {"s01", "s03", "s05", "s07", "s09"}
+    assert {seqs[i].subject for i in cross.test} == {"s02", "s04", "s06", "s08", "s10"}
+    splits = evaluation.make_folds(seqs, "cross-subject-all")
+    assert len(splits) == 252
+    assert len({tuple(f.train) for f in splits}) == 252
+    assert all(len(f.train) == len(f.test) == 10 for f in splits)
+    with pytest.raises(ValueError, match="unknown protocol"):
+        evaluation.make_folds(seqs, "random")
+    with pytest.raises(ValueError, match="at least two subjects"):
+        evaluation.make_folds(seqs[:2], "new-person")
+
+
+def test_metrics_by_hand():
+    classes = ["a", "b", "c"]
+    y_true = [0, 0, 0, 1, 1, 2]
+    y_pred = [0, 0, 1, 1, 1, 0]
+    m = evaluation.compute_metrics(y_true, y_pred, classes, seq_true=[0, 1], seq_pred=[0, 0])
+    assert m["accuracy"] == pytest.approx(4 / 6)
+    # precision a 2/3, b 2/3, c 0; recall a 2/3, b 1, c 0
+    assert m["precision"] == pytest.approx((2 / 3 + 2 / 3 + 0) / 3)
+    assert m["recall"] == pytest.approx((2 / 3 + 1 + 0) / 3)
+    assert m["confusion"] == [[2, 1, 0], [0, 2, 0], [1, 0, 0]]
+    assert m["per_class"]["b"] == {"precision": pytest.approx(2 / 3), "recall": 1.0, "frames": 2}
+    assert m["sequence_accuracy"] == 0.5
+
+
+def test_label_map_parsing():
+    assert evaluation.parse_label_map("still=standing still, walk=walking") == {
+        "still": "standing still", "walk": "walking"}
+    assert evaluation.parse_label_map(None) == {}
+    with pytest.raises(ValueError, match="must be 'dataset label=model class'"):
+        evaluation.parse_label_map("still")
+    with pytest.raises(ValueError, match="twice"):
+        evaluation.parse_label_map("a=b,a=c")
+
+
+def test_default_windows():
+    assert evaluation.default_window("utkinect", 7.5) == 1
+    assert evaluation.default_window("cad60", 30.0) == 10
+    assert evaluation.default_window("msr_action3d", 15.0) == 5
+
+
+def test_feature_cache_reuses_and_keys_on_config(tmp_path):
+    seqs = [synthetic_sequence("walking", "s1", n_frames=30, seed=1)]
+    config = evaluation.FeatureConfig(window=10)
+    first = evaluation.sequence_features(seqs, config, cache_dir=tmp_path, progress=False)
+    assert len(list(tmp_path.glob("*.npy"))) == 1
+    again = evaluation.sequence_features(seqs, config, cache_dir=tmp_path, progress=False)
+    np.testing.assert_array_equal(first[0], again[0])
+    other = evaluation.sequence_features(seqs, evaluation.FeatureConfig(window=10, smooth_span=1),
+                                         cache_dir=tmp_path, progress=False)
+    assert len(list(tmp_path.glob("*.npy"))) == 2 and not np.array_equal(other[0], first[0])
+
+
+def test_cross_validation_on_separable_synthetic_data():
+    seqs = synthetic_dataset(subjects=3, per=1, n_frames=60)
+    feats = evaluation.sequence_features(seqs, evaluation.FeatureConfig(window=10), progress=False)
+    cv = evaluation.cross_validate(seqs, feats, "new-person", progress=False)
+    assert cv.folds == 3 and cv.classes == ["jumping", "standing still", "walking"]
+    for name in evaluation.METHODS:
+        m = cv.methods[name]
+        assert m["frames"] == 9 * 60 and m["sequences"] == 9
+        assert np.sum(m["confusion"]) == 9 * 60
+        assert m["accuracy"] > 0.7, name  # chance: 1/3
+    subset = evaluation.cross_validate(seqs, feats, "new-person", methods=["SVM"],
+                                       classes=["walking", "jumping"], progress=False)
+    assert list(subset.methods) == ["SVM"] and subset.methods["SVM"]["frames"] == 6 * 60
+
+
+def test_outputs_json_png_markdown(tmp_path):
+    results = {"methods": {"DBMM": {"accuracy": 0.9, "precision": 0.8, "recall": float("nan"),
+                                    "sequence_accuracy": 1.0}}, "x": np.int64(3)}
+    path = evaluation.write_results(tmp_path, results)
+    loaded = json.loads(path.read_text())
+    assert loaded["methods"]["DBMM"]["recall"] is None and loaded["x"] == 3
+    png = evaluation.plot_confusion(tmp_path / "c.png", [[5, 1], [0, 4]], ["walk", "sit down"], "t")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000
+    table = evaluation.markdown_table(results["methods"], "title")
+    assert "| DBMM | 90.00% | 80.00% | n/a | 100.00% |" in table
+
+
+@pytest.fixture(scope="module")
+def risk_model():
+    return ActivityModel.fit(synthetic_dataset(subjects=3, per=1, n_frames=90), window=10, cv=3)
+
+
+def test_model_stream_equals_streaming_recognizer(risk_model):
+    seq = synthetic_sequence("walking", "s8", n_frames=80, seed=21)
+    # a gap of 3 s in the middle: both must restart there
+    seq.times[40:] += 3.0
+    posteriors, events = evaluation.model_stream(risk_model, seq)
+    recognizer = StreamingRecognizer(risk_model)
+    streamed, stream_events = [], []
+    for p, v, t in zip(seq.positions, seq.valid, seq.times):
+        streamed.append(recognizer.push(p, v, t))
+        stream_events += recognizer.last_events
+    last = recognizer.flush()
+    np.testing.assert_allclose(posteriors, np.array(streamed), atol=1e-12)
+    assert [type(e).__name__ for e in events] == [type(e).__name__ for e in stream_events + [last]]
+
+
+def test_fixed_model_false_alarms_and_mapping(risk_model):
+    jumps = [synthetic_sequence("jumping", "s8", n_frames=200, seed=30 + i) for i in range(2)]
+    for seq in jumps:  # the dataset calls them "hop", which is not mapped: false alarms
+        seq.labels[:] = "hop"
+        seq.activity = "hop"
+    walks = [synthetic_sequence("walking", "s8", n_frames=200, seed=40)]
+    res = evaluation.evaluate_model(risk_model, jumps + walks, {"walk": "walking"}, progress=False)
+    # no sequence is labelled 'walk', so nothing is scored except false alarms
+    assert res["methods"]["model"]["frames"] == 0
+    for seq in walks:
+        seq.labels[:] = "walk"
+        seq.activity = "walk"
+    res = evaluation.evaluate_model(risk_model, jumps + walks, {"walk": "walking"}, progress=False)
+    m = res["methods"]["model"]
+    assert res["risk_classes"] == ["jumping"]
+    assert m["frames"] == 200 and m["sequences"] == 1 and m["per_class"]["walking"]["sequences"] == 1
+    assert m["accuracy"] > 0.9
+    assert res["hours_scanned"] == pytest.approx(3 * 200 / 30 / 3600)
+    alarms = m["per_class"]["jumping"]["false_alarms"]
+    assert alarms >= 2  # every hopping sequence raises at least one jumping decision
+    assert m["per_class"]["jumping"]["false_alarms_per_hour"] == pytest.approx(alarms / res["hours_scanned"])
+    assert res["false_alarms_per_hour"]["jumping"] == m["per_class"]["jumping"]["false_alarms_per_hour"]
+    with pytest.raises(ValueError, match="not classes of the model"):
+        evaluation.evaluate_model(risk_model, walks, {"walk": "strolling"}, progress=False)
+
+
+# ---------------------------------------------------------------- smoke runs on real slices
+
+def _smoke(seqs, protocol, window, classes=None):
+    feats = evaluation.sequence_features(seqs, evaluation.FeatureConfig(window=window), progress=False)
+    return evaluation.cross_validate(seqs, feats, protocol, classes=classes, progress=False)
+
+
+def test_smoke_utkinect_loso_slice():
+    folder = require_dataset("utkinect")
+    seqs = datasets.load_utkinect(folder, recordings=["s01_e01", "s02_e01", "s03_e01"])
+    seqs = [s for s in seqs if s.activity in ("walk", "sitDown", "waveHands")]
+    cv = _smoke(seqs, "loso", window=1)
+    assert cv.folds == 3 and cv.methods["DBMM"]["frames"] == sum(len(s) for s in seqs)
+    assert cv.methods["SVM"]["accuracy"] > 0.6  # chance is 1/3
+
+
+def test_smoke_cad60_new_person_slice():
+    folder = require_dataset("cad60")
+    seqs = datasets.load_cad60(folder, subjects=["s1", "s2"],
+                               activities=["still", "working on computer"])
+    for s in seqs:  # 300 frames each keeps the test fast
+        keep = slice(0, 300)
+        s.positions, s.positions_torso, s.valid = s.positions[keep], s.positions_torso[keep], s.valid[keep]
+        s.times, s.labels = s.times[keep], s.labels[keep]
+    cv = _smoke(seqs, "new-person", window=10)
+    assert cv.folds == 2 and cv.methods["DBMM"]["frames"] == 4 * 300
+    assert cv.methods["DBMM"]["accuracy"] > 0.6
+
+
+def test_smoke_msr_cross_subject_slice():
+    folder = require_dataset("msr_action3d")
+    seqs = datasets.load_msr_action3d(folder, subjects=[1, 2, 3, 4, 5, 6], actions=[1, 10, 16])
+    cv = _smoke(seqs, "cross-subject", window=5)
+    assert cv.folds == 1 and cv.methods["DBMM"]["sequences"] == sum(s.subject in ("s02", "s04", "s06") for s in seqs)
+    print({m: round(v["accuracy"], 3) for m, v in cv.methods.items()})
+    assert cv.methods["DBMM"]["accuracy"] > 0.6  # chance: 1/3
