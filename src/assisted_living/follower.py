@@ -429,3 +429,59 @@ class PersonFollower:
         goal = approach_goal(person, robot, p.follow_distance)
         return self._limited(now, linear, angular, FOLLOWING,
                              f"person {distance:.2f} m away, bearing {bearing:+.2f} rad", goal)
+
+
+@dataclass(frozen=True)
+class FollowerNodeConfig:
+    """``nodes/follower_kalman``'s parameters (config/follower.yaml): the node's own keys plus
+    every ``FollowerParams`` field, all in the node's private namespace."""
+
+    input: str = "skeleton"            # skeleton: assisted_living/Skeleton; tf: torso_<uid> frames
+    output: str = "cmd_vel"            # cmd_vel: Twist only; move_base: goals while following
+    fixed_frame: str = "odom"          # world-fixed frame of the Kalman filter (REP 105)
+    base_frame: str = "base_link"
+    torso_frame_prefix: str = "torso_"  # input tf: openni_tracker's torso frame is <prefix><uid>
+    user_id: int = 0                   # 0: the user of tracking_state; >0: pin this user
+    rate: float = 20.0                 # Hz of the control loop and cmd_vel
+    tf_timeout: float = 0.05           # s to wait for the transform at a measurement's stamp
+    max_tf_skew: float = 0.1           # s; else the newest transform is used if this close
+    max_pose_age: float = 0.5          # s; an older fixed_frame -> base_frame pose = unknown
+    state_period: float = 1.0          # s between repeats of follower/state
+    enabled: bool = False              # start enabled (normally the reaction node enables it)
+    move_base_action: str = "move_base"
+    goal_update_distance: float = 0.3  # m the goal must move before it is re-sent
+    goal_update_period: float = 1.0    # s between goal updates at most
+    params: FollowerParams = FollowerParams()
+
+    @classmethod
+    def from_params(cls, values: dict) -> "FollowerNodeConfig":
+        """From the ``~`` parameter dict; unknown or bad values raise ValueError naming them."""
+        node_keys = {f.name for f in fields(cls)} - {"params"}
+        law_keys = {f.name for f in fields(FollowerParams)}
+        unknown = sorted(set(values) - node_keys - law_keys)
+        if unknown:
+            raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(node_keys | law_keys)}")
+        node = {k: v for k, v in values.items() if k in node_keys}
+        law = FollowerParams(**{k: v for k, v in values.items() if k in law_keys})
+        cfg = cls(params=law, **node)
+        if cfg.input not in ("skeleton", "tf"):
+            raise ValueError(f"~input must be 'skeleton' or 'tf', not {cfg.input!r}")
+        if cfg.output not in ("cmd_vel", "move_base"):
+            raise ValueError(f"~output must be 'cmd_vel' or 'move_base', not {cfg.output!r}")
+        for name in ("fixed_frame", "base_frame", "torso_frame_prefix", "move_base_action"):
+            if not isinstance(getattr(cfg, name), str) or not getattr(cfg, name):
+                raise ValueError(f"~{name} must be a non-empty string, not {getattr(cfg, name)!r}")
+        if isinstance(cfg.user_id, bool) or not isinstance(cfg.user_id, int) or cfg.user_id < 0:
+            raise ValueError(f"~user_id must be an integer >= 0, not {cfg.user_id!r}")
+        if not isinstance(cfg.enabled, bool):
+            raise ValueError(f"~enabled must be true or false, not {cfg.enabled!r}")
+        for name in ("rate", "tf_timeout", "max_tf_skew", "max_pose_age", "state_period",
+                     "goal_update_distance", "goal_update_period"):
+            value = getattr(cfg, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                    or not math.isfinite(value) or not value > 0:
+                raise ValueError(f"~{name} must be a finite number > 0, not {value!r}")
+        if cfg.fixed_frame == cfg.base_frame and law.velocity_feedforward:
+            raise ValueError("~velocity_feedforward needs a world-fixed ~fixed_frame: in "
+                             f"{cfg.base_frame} the filter's velocity is relative to the robot")
+        return cfg

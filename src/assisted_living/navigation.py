@@ -14,7 +14,7 @@ Frames follow REP 105: goals are in a world-fixed frame (``map`` when a map exis
 ``odom``); yaw is about z, counter-clockwise from x, in radians.
 """
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Optional, Sequence as SequenceType, Tuple
 
 import numpy as np
@@ -242,3 +242,65 @@ class ExplorationScheduler:
 
     def goal_sent(self, t: float) -> None:
         self._last_goal_time = t
+
+
+@dataclass(frozen=True)
+class NavigationGoalsConfig:
+    """``nodes/simple_navigation_goals``'s parameters (config/navigation.yaml)."""
+
+    goal_period: float = 5.0           # s between random goals (thesis: five seconds)
+    resume_after_lost: float = 10.0    # s the person must stay lost before exploring resumes
+    goal_frame: str = "map"            # frame of the goals and of `bounds`
+    robot_frame: str = "base_link"     # for the minimum goal distance (skipped if no tf)
+    bounds: dict = None                # {x_min, x_max, y_min, y_max} in goal_frame
+    margin: float = 0.3                # m kept from the bounds
+    min_goal_distance: float = 0.5     # m from the robot
+    seed: int = -1                     # < 0: a random seed
+    use_map: bool = False              # goals on free cells of the nav_msgs/OccupancyGrid `map`
+    map_clearance: float = 0.3         # m from occupied / unknown cells
+    map_free_threshold: int = 20       # occupancy (0..100) at or below which a cell is free
+    pause_while_following: bool = True  # no exploring while follower/state is not "disabled"
+    move_base_action: str = "move_base"
+
+    @classmethod
+    def from_params(cls, values: dict) -> "NavigationGoalsConfig":
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(known)}")
+        cfg = cls(**values)
+        if cfg.bounds is None:
+            raise ValueError("~bounds is required: {x_min, x_max, y_min, y_max} in ~goal_frame")
+        cfg.room()
+        for name in ("goal_period", "resume_after_lost", "margin", "min_goal_distance",
+                     "map_clearance"):
+            value = getattr(cfg, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                    or not math.isfinite(value) or value < 0 or (name == "goal_period" and value == 0):
+                raise ValueError(f"~{name} must be a finite number >= 0 (goal_period > 0), "
+                                 f"not {value!r}")
+        for name in ("use_map", "pause_while_following"):
+            if not isinstance(getattr(cfg, name), bool):
+                raise ValueError(f"~{name} must be true or false, not {getattr(cfg, name)!r}")
+        for name in ("seed", "map_free_threshold"):
+            if isinstance(getattr(cfg, name), bool) or not isinstance(getattr(cfg, name), int):
+                raise ValueError(f"~{name} must be an integer, not {getattr(cfg, name)!r}")
+        if not 0 <= cfg.map_free_threshold <= 100:
+            raise ValueError(f"~map_free_threshold must be in 0..100, not {cfg.map_free_threshold}")
+        for name in ("goal_frame", "robot_frame", "move_base_action"):
+            if not isinstance(getattr(cfg, name), str) or not getattr(cfg, name):
+                raise ValueError(f"~{name} must be a non-empty string")
+        cfg.generator()        # checks the margin leaves room
+        return cfg
+
+    def room(self) -> RoomBounds:
+        if not isinstance(self.bounds, dict):
+            raise ValueError(f"~bounds must be a dict {{x_min, x_max, y_min, y_max}}, not {self.bounds!r}")
+        return RoomBounds.from_dict(self.bounds)
+
+    def generator(self) -> RandomGoalGenerator:
+        return RandomGoalGenerator(self.room(), self.margin, self.min_goal_distance,
+                                   seed=None if self.seed < 0 else self.seed)
+
+    def scheduler(self) -> ExplorationScheduler:
+        return ExplorationScheduler(self.goal_period, self.resume_after_lost)

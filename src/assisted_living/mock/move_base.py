@@ -16,7 +16,7 @@ from dataclasses import dataclass, fields
 from typing import Optional, Tuple
 
 from ..navigation import Pose2D, RoomBounds, wrap_angle
-from .base_sim import DiffDriveBase
+from .base_sim import BaseLimits, DiffDriveBase
 
 IDLE = "idle"
 ACTIVE = "active"
@@ -149,6 +149,10 @@ class MockMoveBase:
         self._cmd_time = t
         return True
 
+    def reset_clock(self) -> None:
+        """Forget the last step time (after the clock jumped back)."""
+        self._last_step = None
+
     def step(self, t: float) -> Pose2D:
         """Advance the simulation to time ``t`` (steps over 0.2 s are capped)."""
         dt = 0.0 if self._last_step is None else min(max(t - self._last_step, 0.0), 0.2)
@@ -167,3 +171,59 @@ class MockMoveBase:
         else:
             linear, angular = 0.0, 0.0
         return self.base.step(dt, linear, angular)
+
+
+@dataclass(frozen=True)
+class MockBaseConfig:
+    """``nodes/mock_move_base``'s parameters (config/mock_base.yaml)."""
+
+    rate: float = 30.0                 # Hz of the simulation, odom and tf
+    odom_frame: str = "odom"           # goals are transformed into it; bounds are in it
+    base_frame: str = "base_link"
+    publish_tf: bool = True            # odom -> base_link (REP 105)
+    transform_timeout: float = 0.5     # s to wait for a goal's frame -> odom transform
+    initial_pose: Pose2D = Pose2D(0.0, 0.0, 0.0)
+    bounds: Optional[RoomBounds] = None
+    limits: BaseLimits = BaseLimits()
+    controller: MoveBaseParams = MoveBaseParams()
+
+    @classmethod
+    def from_params(cls, values: dict) -> "MockBaseConfig":
+        """From the ``~`` dict: flat node keys plus the dicts ``initial_pose`` {x, y, yaw},
+        ``bounds`` {x_min, x_max, y_min, y_max} (omit for none), ``limits`` (BaseLimits)
+        and ``controller`` (MoveBaseParams). Unknown or bad values raise ValueError."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(known)}")
+        values = dict(values)
+        try:
+            pose = values.pop("initial_pose", {}) or {}
+            values["initial_pose"] = Pose2D(float(pose.get("x", 0.0)), float(pose.get("y", 0.0)),
+                                            float(pose.get("yaw", 0.0)))
+            if values.get("bounds") is not None:
+                values["bounds"] = RoomBounds.from_dict(values["bounds"])
+            values["limits"] = BaseLimits(**(values.pop("limits", {}) or {}))
+            values["controller"] = MoveBaseParams(**(values.pop("controller", {}) or {}))
+        except (TypeError, AttributeError) as exc:
+            raise ValueError(f"bad nested parameter: {exc}") from None
+        cfg = cls(**values)
+        if isinstance(cfg.rate, bool) or not isinstance(cfg.rate, (int, float)) or not cfg.rate > 0:
+            raise ValueError(f"~rate must be a number > 0, not {cfg.rate!r}")
+        if not isinstance(cfg.transform_timeout, (int, float)) or not cfg.transform_timeout > 0:
+            raise ValueError(f"~transform_timeout must be a number > 0, not {cfg.transform_timeout!r}")
+        if not isinstance(cfg.publish_tf, bool):
+            raise ValueError(f"~publish_tf must be true or false, not {cfg.publish_tf!r}")
+        for name in ("odom_frame", "base_frame"):
+            if not isinstance(getattr(cfg, name), str) or not getattr(cfg, name):
+                raise ValueError(f"~{name} must be a non-empty string")
+        p = cfg.initial_pose
+        if not all(math.isfinite(v) for v in (p.x, p.y, p.yaw)):
+            raise ValueError(f"~initial_pose must be finite, not {p}")
+        if cfg.bounds is not None and not cfg.bounds.contains(p.x, p.y):
+            raise ValueError(f"~initial_pose {p} is outside ~bounds {cfg.bounds}")
+        return cfg
+
+    def make(self) -> MockMoveBase:
+        return MockMoveBase(DiffDriveBase(self.limits, self.initial_pose), self.controller,
+                            self.bounds)
