@@ -1,3 +1,4 @@
+#!/usr/bin/env python3
 """Deterministic synthetic skeletons for tests and the demo (never from the real datasets).
 
 ``walking_in_place()`` is a person 2.5 m in front of the sensor, facing it, marching on the
@@ -5,7 +6,9 @@ spot: knees and arms swing, the torso bobs and yaws a little. Its torso frame is
 like openni_tracker's (x: the person's right, y: up, z: the person's back, for a person
 facing the sensor), so the two frames of reference really differ.
 
-Run as a script to write one: ``python3 test/unit/skeleton_fixtures.py OUT.alseq [FRAMES]``.
+Run as a script to write one: ``test/unit/skeleton_fixtures.py OUT.alseq [FRAMES]``; it
+prints the path without a newline, so a launch file's ``<param command=...>`` can create the
+file before any node starts.
 """
 import math
 import sys
@@ -94,4 +97,4 @@ if __name__ == "__main__":
     if len(sys.argv) not in (2, 3):
         sys.exit("usage: skeleton_fixtures.py OUT.alseq [FRAMES]")
     write_walking_sequence(sys.argv[1], int(sys.argv[2]) if len(sys.argv) == 3 else 90)
-    print(sys.argv[1])
+    sys.stdout.write(sys.argv[1])
