@@ -490,7 +490,7 @@ class DBMMEnsemble(_MemberEnsemble):
     ``filt.update(ens.base_predict_proba_row(x))`` per frame.
     """
 
-    def __init__(self, base=BASE_CLASSIFIERS, calibrate=True, memory=5, floor=0.01,
+    def __init__(self, base=BASE_CLASSIFIERS, calibrate=True, memory=5, floor=1e-3,
                  weight_mixing=0.1, weight_criterion="entropy", cv=5, knn_max_samples=None,
                  random_state=0):
         self.base = base
@@ -598,6 +598,9 @@ class DBMMFilter:
        ``prior = (1 - C floor) posterior^{t-1} + floor``: no class's prior ever drops
        below ``floor``, so one near-zero posterior cannot kill a class (the thesis
        recognises transitions, standing -> sitting). ``floor = 0`` is the literal thesis.
+       Default 1e-3: after a class has held the posterior at ~1, a new class whose
+       mixture likelihood is 9 times larger (0.9 against 0.1) takes the argmax within
+       log(1/floor)/log(9) ~ 3-4 frames (0.1 s at 30 Hz); the unit tests check the bound.
     3. Posterior ``beta * prior * sum_i w_i^t P_i^t`` (eq. 2.23), beta normalising; if the
        product is 0 everywhere, the posterior is the prior.
 
@@ -608,7 +611,7 @@ class DBMMFilter:
     non-finite values raise ValueError.
     """
 
-    def __init__(self, initial_weights, memory=5, floor=0.01, weight_mixing=0.1):
+    def __init__(self, initial_weights, memory=5, floor=1e-3, weight_mixing=0.1):
         w0 = np.asarray(initial_weights, dtype=float)
         if w0.ndim != 1 or len(w0) == 0 or not np.isfinite(w0).all() or (w0 < 0).any() \
                 or w0.sum() <= 0:

@@ -77,6 +77,8 @@ import numpy as np
 
 from .skeleton import JointModel, get_joint_model
 
+FEATURE_VERSION = "1"
+"""Bump when any feature's computation changes: models made with another version are refused."""
 FEATURE_SETS = ("thesis", "extended")
 UNDEFINED_ANGLE = np.pi / 2
 UPPER_BODY_JOINTS = ("head", "left_shoulder", "right_shoulder", "left_elbow", "right_elbow",
