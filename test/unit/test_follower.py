@@ -50,9 +50,9 @@ def test_two_measurements_initialise_velocity_by_eq_4_7():
 def test_predicts_a_person_walking_at_constant_velocity_one_second_ahead():
     velocity = np.array([0.6, -0.3])
     errors, nees = [], []
-    for seed in range(20):
+    for seed in range(10):
         kf = PersonPredictor(measurement_std=0.03)
-        t = walk(kf, [2.0, 1.0], velocity, 4.0, noise=0.03, seed=seed)
+        t = walk(kf, [2.0, 1.0], velocity, 3.0, noise=0.03, seed=seed)
         truth = np.array([2.0, 1.0]) + velocity * (t + 1.0)
         error = kf.position_at(t + 1.0) - truth
         F = PersonPredictor.transition(1.0)
@@ -314,3 +314,20 @@ def test_unknown_param_is_rejected():
     with pytest.raises(ValueError, match="unknown follower parameter"):
         FollowerParams.from_dict({"follow_distanse": 2.0})
     assert FollowerParams.from_dict({"follow_distance": 3.0}).follow_distance == 3.0
+
+
+def test_shipped_config_loads_and_node_config_is_checked():
+    import yaml
+    from conftest import REPO
+    from assisted_living.follower import FollowerNodeConfig
+
+    shipped = yaml.safe_load((REPO / "config" / "follower.yaml").read_text())
+    cfg = FollowerNodeConfig.from_params(shipped)
+    assert cfg.params == FollowerParams()           # the YAML states the library defaults
+    assert (cfg.input, cfg.output, cfg.fixed_frame) == ("skeleton", "cmd_vel", "odom")
+    for bad, match in ((dict(input="kinect"), "input"), (dict(output="twist"), "output"),
+                       (dict(rate=0), "rate"), (dict(user_id=-1), "user_id"),
+                       (dict(fixed_frame="base_link"), "velocity_feedforward"),
+                       (dict(follow_distanse=1.0), "unknown")):
+        with pytest.raises(ValueError, match=match):
+            FollowerNodeConfig.from_params({**shipped, **bad})

@@ -149,3 +149,23 @@ def test_cmd_vel_is_ignored_while_a_goal_is_active():
 def test_bad_move_base_params():
     with pytest.raises(ValueError):
         MoveBaseParams(xy_goal_tolerance=0.0)
+
+
+def test_shipped_config_loads_and_node_config_is_checked():
+    import yaml
+    from conftest import REPO
+    from assisted_living.mock.move_base import MockBaseConfig
+
+    shipped = yaml.safe_load((REPO / "config" / "mock_base.yaml").read_text())
+    cfg = MockBaseConfig.from_params(shipped)
+    assert cfg.limits == BaseLimits() and cfg.controller == MoveBaseParams()
+    assert cfg.bounds == RoomBounds(-5, 5, -5, 5) and cfg.rate == 30.0
+    assert MockBaseConfig.from_params({**shipped, "bounds": None}).bounds is None
+    mock = cfg.make()
+    assert mock.base.pose == Pose2D(0.0, 0.0, 0.0) and mock.state == IDLE
+    for bad, match in ((dict(rate=-1), "rate"), (dict(limits={"max_linear_speed": 0}), "max_linear_speed"),
+                       (dict(controller={"goal_timeout": "x"}), "goal_timeout"),
+                       (dict(initial_pose={"x": 9.0}), "outside"), (dict(limits=[1]), "nested"),
+                       (dict(odom_frame=""), "odom_frame"), (dict(ratee=1), "unknown")):
+        with pytest.raises(ValueError, match=match):
+            MockBaseConfig.from_params({**shipped, **bad})

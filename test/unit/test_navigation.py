@@ -131,3 +131,21 @@ def test_scheduler_bad_params():
         ExplorationScheduler(goal_period=0.0)
     with pytest.raises(ValueError):
         ExplorationScheduler(resume_after_lost=-1.0)
+
+
+def test_shipped_config_loads_and_node_config_is_checked():
+    import yaml
+    from conftest import REPO
+    from assisted_living.navigation import NavigationGoalsConfig
+
+    shipped = yaml.safe_load((REPO / "config" / "navigation.yaml").read_text())
+    cfg = NavigationGoalsConfig.from_params(shipped)
+    assert cfg.goal_period == 5.0 and cfg.goal_frame == "map"
+    assert cfg.resume_after_lost >= 5.0                 # >= reaction's following lost_timeout
+    assert isinstance(cfg.generator().sample(), Pose2D)
+    for bad, match in ((dict(goal_period=0.0), "goal_period"), (dict(bounds=None), "bounds"),
+                       (dict(bounds={"x_min": 0}), "missing"), (dict(margin=5.0), "no room"),
+                       (dict(use_map="yes"), "use_map"), (dict(map_free_threshold=101), "0..100"),
+                       (dict(goal_periode=1.0), "unknown")):
+        with pytest.raises(ValueError, match=match):
+            NavigationGoalsConfig.from_params({**shipped, **bad})
