@@ -37,7 +37,7 @@ from typing import Dict, Optional, Sequence as SequenceType, Tuple
 
 import numpy as np
 from scipy.optimize import minimize
-from scipy.special import entr, expit, logsumexp
+from scipy.special import entr, expit
 from sklearn.base import clone
 from sklearn.calibration import CalibratedClassifierCV
 from sklearn.model_selection import StratifiedGroupKFold, StratifiedKFold
@@ -157,10 +157,12 @@ class _NaiveBayes(_Member):
         self.class_prior = np.asarray(class_prior, dtype=float)
         with np.errstate(divide="ignore"):
             log_prior = np.log(self.class_prior)
-        self._inv_var = 1.0 / self.var
-        self._lin = self.theta * self._inv_var
+        inv_var = 1.0 / self.var
+        lin = self.theta * inv_var
+        self._half_inv_var_t = np.ascontiguousarray(-0.5 * inv_var.T)
+        self._lin_t = np.ascontiguousarray(lin.T)
         self._const = log_prior - 0.5 * np.sum(np.log(2.0 * np.pi * self.var), axis=1) \
-            - 0.5 * np.sum(self.theta * self._lin, axis=1)
+            - 0.5 * np.sum(self.theta * lin, axis=1)
 
     @classmethod
     def from_sklearn(cls, est, classes):
@@ -170,8 +172,9 @@ class _NaiveBayes(_Member):
         return member
 
     def scores(self, x):
-        jll = self._const - 0.5 * ((x * x) @ self._inv_var.T) + x @ self._lin.T
-        return np.exp(jll - logsumexp(jll, axis=1, keepdims=True))
+        jll = self._const + (x * x) @ self._half_inv_var_t + x @ self._lin_t
+        e = np.exp(jll - jll.max(axis=1, keepdims=True))
+        return e / e.sum(axis=1, keepdims=True)
 
     def _arrays(self):
         return {"theta": self.theta, "var": self.var, "class_prior": self.class_prior}
