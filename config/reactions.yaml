@@ -54,8 +54,9 @@ following:
   tracking_stale_after: 2.5   # s without any tracking_state message counts as not tracked
   require_tracked_person: true  # "follow me" with nobody tracked is refused
 
-# Recogniser phrases (normalised: lower case, letters and spaces) -> what they mean.
-# Exact matches only; "no" both answers the help question and stops following.
+# Recogniser phrases (normalised: lower case, letters, apostrophes, single spaces) -> meaning.
+# Exact matches only; "no" both answers the help question and stops following. The
+# recogniser can only say phrases of config/vocabulary/thesis.yaml ("stop" is not one).
 phrases:
   "yes": ["yes", "help", "please help me", "help me", "please help", "yes please",
         "yes help", "yes help me", "yes please help me"]

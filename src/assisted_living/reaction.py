@@ -110,8 +110,9 @@ class UnknownActivity:
 
 
 def normalize_phrase(text: str) -> str:
-    """Lower case, letters and spaces only, single spaces: ``" Please, HELP me! "`` -> ``"please help me"``."""
-    return " ".join(re.sub(r"[^a-z' ]+", " ", str(text).lower()).replace("'", "").split())
+    """Lower case, letters, apostrophes and single spaces: ``" Please, HELP me! "`` ->
+    ``"please help me"`` (the form the recogniser publishes on recognizer/output)."""
+    return " ".join(re.sub(r"[^a-z' ]+", " ", str(text).lower()).split())
 
 
 _TOP_KEYS = ("version", "activities", "extra_labels", "unknown_activity", "ask_for_help",

@@ -147,7 +147,7 @@ def test_phrases(table, text, intents):
 
 def test_normalize_phrase():
     assert rx.normalize_phrase(" Please,  HELP me!\n") == "please help me"
-    assert rx.normalize_phrase("don't") == "dont"
+    assert rx.normalize_phrase("Don't!") == "don't"
     assert rx.normalize_phrase("123") == ""
 
 
