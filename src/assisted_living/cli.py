@@ -13,6 +13,7 @@ SUBCOMMANDS = {
     "train": ("assisted_living.cmd_train", "train an activity model on a dataset and write its directory"),
     "benchmark": ("assisted_living.cmd_benchmark", "time features, streaming DBMM, model load and training"),
     "reactions": ("assisted_living.reaction", "check a reaction table, list the incident journal"),
+    "synthesize": ("assisted_living.cmd_synthesize", "synthetic skeleton datasets and scenario streams"),
 }
 
 

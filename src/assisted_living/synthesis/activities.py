@@ -17,7 +17,7 @@ from typing import Callable, Dict, Optional, Tuple
 import numpy as np
 
 from .. import activities as thesis
-from .body import DOF, LM, N_DOF
+from .body import DOF, LM, N_DOF, matvec3, tmatvec3
 from .motion import Box, MotionBuilder, smoothstep
 from .poses import (accelerating, add_deg, arm_ik, band_noise, bisect, flat_foot_ankle_deg,
                     keyframes, landmarks_rel, leg_ik_sagittal, lowest_support_gap,
@@ -255,7 +255,7 @@ def _plan_path(b: MotionBuilder, n: int, spec: GaitSpec, waypoints, ramp_s: floa
     dt = 1.0 / b.rate_hz
     targets = [np.asarray(w, dtype=float) for w in (waypoints or [])]
     target = targets.pop(0) if targets else None
-    max_rate = np.radians(150 if spec.run else 120)
+    max_rate = np.radians(70 if spec.run else 120)   # no turning in the air while running
     reach = 0.8 if spec.run else 0.45
     pos, heading = b.xy, b.yaw
     path, headings, speeds = np.zeros((n, 2)), np.zeros(n), np.zeros(n)
@@ -293,11 +293,25 @@ def _leg_ik(body, hip_local: np.ndarray, side: str):
     return flex, abd, knee
 
 
+def _leg_to_target(body, dofs: np.ndarray, pelvis: np.ndarray, side: str, ankle: np.ndarray):
+    """Set ``side``'s hip and knee angles in ``dofs`` (in place) so that, with the pelvis
+    centre at ``pelvis`` (n,3, world), the ankle reaches ``ankle`` (n,3, world)."""
+    from .body import root_rotation
+    sign = 1.0 if side == "left" else -1.0
+    rot = root_rotation(dofs)
+    offset = np.broadcast_to([0.0, sign * body["hip_half_width"], -body["hip_drop"]], pelvis.shape)
+    hip = pelvis + matvec3(rot, offset)
+    local = tmatvec3(rot, ankle - hip)
+    flex, abd, knee = _leg_ik(body, local, side)
+    dofs[:, DOF[f"{side}_hip_flex"]] = flex
+    dofs[:, DOF[f"{side}_hip_abd"]] = abd
+    dofs[:, DOF[f"{side}_knee"]] = knee
+
+
 def _locomotion(b: MotionBuilder, duration: float, label: str, run: bool,
                 waypoints=None, speed: float = 1.0):
     """Foot-planted gait: the pelvis follows a planned path, each foot rests on its footstep
     during stance and swings to the next one, and the legs reach them by inverse kinematics."""
-    from .body import root_rotation
     ensure_posture(b, "standing")
     was_moving = b._label in (thesis.WALKING, thesis.RUNNING)
     b.begin(label, blend_s=0.25)
@@ -381,22 +395,19 @@ def _locomotion(b: MotionBuilder, duration: float, label: str, run: bool,
                     strike[a:z] = np.radians(12) * (1 - smoothstep(u / 0.15))
                     target[a:z, 2] += body["heel_back"] * strike[a:z]
         ankle = np.zeros(n)
+        swing_frames = (1.0 - beta) * fs / (spec.cadence / 2.0)
         for i, (a, z) in enumerate(swings):
-            u = (np.arange(a, z) - a + 1) / (z - a)
+            # a swing cut by the end of the segment stays unfinished (no rushed last step)
+            length = z - a if z < n else max(z - a, swing_frames)
+            u = (np.arange(a, z) - a + 1) / length
             start_xy, end_xy = steps[i], steps[i + 1]
             z0 = target[a - 1, 2] if a > 0 else radius[LM[f"{side}_ankle"]]
             target[a:z, :2] = start_xy + smoothstep(u)[:, None] * (end_xy - start_xy)
             target[a:z, 2] = (z0 + (radius[LM[f"{side}_ankle"]] - z0) * u
                               + spec.clearance * np.sin(np.pi * u ** 0.75))
             ankle[a:z] = np.radians(-18 + 22 * smoothstep(u / 0.5))
-        pelvis3 = np.column_stack([pelvis_xy, pelvis_z])
-        rot = root_rotation(dofs)
-        hip = pelvis3 + np.einsum("nij,j->ni", rot, [0.0, sign * body["hip_half_width"], -body["hip_drop"]])
-        local = np.einsum("nji,nj->ni", rot, target - hip)
-        flex, abd, knee = _leg_ik(body, local, side)
-        dofs[:, DOF[f"{side}_hip_flex"]] = flex
-        dofs[:, DOF[f"{side}_hip_abd"]] = abd
-        dofs[:, DOF[f"{side}_knee"]] = knee
+        _leg_to_target(body, dofs, np.column_stack([pelvis_xy, pelvis_z]), side, target)
+        flex, knee = dofs[:, DOF[f"{side}_hip_flex"]], dofs[:, DOF[f"{side}_knee"]]
         flat = knee + dofs[:, DOF["root_pitch"]] - flex
         stance = ~sw
         heel = np.clip((target[:, 2] - radius[LM[f"{side}_ankle"]]
@@ -453,30 +464,39 @@ def jumping(b: MotionBuilder, duration: float, height: Tuple[float, float] = (0.
         crouch = set_deg(stand, root_pitch=15, both_hip_flex=15 + hip_c, both_knee=knee_c,
                          both_ankle=flat_foot_ankle_deg(15, 15 + hip_c, knee_c),
                          trunk_flex=20)
-        takeoff = set_deg(stand, root_pitch=3, both_hip_flex=2, both_knee=4, both_ankle=-32,
-                          trunk_flex=3)
+        # take-off with the knees still a little bent: their extension is what lifts the body
+        takeoff = set_deg(stand, root_pitch=4, both_hip_flex=12, both_knee=18, both_ankle=-30,
+                          trunk_flex=4)
         air = set_deg(stand, root_pitch=2, both_hip_flex=8, both_knee=14, both_ankle=-20,
                       trunk_flex=3)
         land = set_deg(stand, root_pitch=10, both_hip_flex=40, both_knee=55,
                        both_ankle=flat_foot_ankle_deg(10, 40, 55), trunk_flex=15)
         if arms_swing:
-            crouch = set_deg(crouch, both_shoulder_flex=-25, both_elbow=15)
-            takeoff = set_deg(takeoff, both_shoulder_flex=35, both_shoulder_abd=15, both_elbow=15)
-            air = set_deg(air, both_shoulder_flex=60, both_shoulder_abd=20, both_elbow=20)
+            crouch = set_deg(crouch, both_shoulder_flex=-15, both_elbow=15)
+            takeoff = set_deg(takeoff, both_shoulder_flex=30, both_shoulder_abd=15, both_elbow=15)
+            air = set_deg(air, both_shoulder_flex=50, both_shoulder_abd=20, both_elbow=20)
             land = set_deg(land, both_shoulder_flex=45, both_elbow=30)
         else:
             for p in (crouch, takeoff, air, land):
                 p[:] = _arms_idle(b, p, "on hips", "right")
-        t = np.cumsum([0.0, t_crouch, t_push])
-        n_up = b.frames(t[-1])
-        b.emit(keyframes(t, [b.pose, crouch, takeoff], n_up, fs))
+        n_crouch = b.frames(t_crouch)
+        b.emit(keyframes([0.0, t_crouch], [b.pose, crouch], n_crouch, fs, warp=smoothstep))
+        push = _push_off(b, crouch, takeoff, np.sqrt(2 * 9.81 * h))
+        b.emit(push)
+        n_up = n_crouch + len(push)
         n_air = max(3, b.frames(t_flight))
         air_frames = keyframes([0.0, t_flight / 2, t_flight], [takeoff, air, set_deg(
             air, both_ankle=-15, both_knee=12)], n_air, fs)
         b.emit(air_frames, flight=np.ones(n_air, dtype=bool), takeoff_velocity=(0.0, 0.0))
-        t = np.cumsum([0.0, t_absorb, t_recover])
-        n_down = b.frames(t[-1])
-        b.emit(keyframes(t, [b.pose, land, stand], n_down, fs))
+        # landing: the knees give way at once, then the body comes back up
+        n_absorb, n_recover = b.frames(t_absorb), b.frames(t_recover)
+        absorb = keyframes([0.0, t_absorb], [b.pose, land], n_absorb, fs,
+                           warp=lambda x: 1.0 - (1.0 - x) ** 2)
+        absorb[:, ARM_DOFS] = keyframes([0.0, t_absorb], [b.pose, land], n_absorb, fs,
+                                        warp=smoothstep)[:, ARM_DOFS]
+        b.emit(absorb)
+        b.emit(keyframes([0.0, t_recover], [land, stand], n_recover, fs, warp=smoothstep))
+        n_down = n_absorb + n_recover
         done += n_up + n_air + n_down
         n_pause = max(1, min(b.frames(t_pause), n_total - done))
         b.emit(_hold(b, stand, n_pause) + _standing_sway(b, n_pause))
@@ -627,7 +647,7 @@ def talking_on_the_phone(b: MotionBuilder, duration: float, hand: str = None,
     head = rel[:, LM["head"]]
     r_head = frames["head"]
     sign = 1.0 if hand == "left" else -1.0
-    ear = head + np.einsum("nij,j->ni", r_head, [0.03, sign * 0.085, -0.01])
+    ear = head + matvec3(r_head, np.broadcast_to([0.03, sign * 0.085, -0.01], head.shape))
     ear += smooth_noise(n, rng, 0.008, 0.5, b.rate_hz, 3)
     dofs = arm_ik(b.body, dofs, hand, ear, swivel_deg=rng.uniform(25, 60))
     b.emit(dofs)
@@ -675,7 +695,7 @@ def working_on_computer(b: MotionBuilder, duration: float, posture: str = None):
             mouse_pos = np.array([fwd * 0.95, sign * (spread + 0.17 * scale), -drop])
             local += mouse[:, None] * (mouse_pos - local[0])[None]
             local[:, :2] += mouse[:, None] * smooth_noise(n, rng, 0.025, 0.4, b.rate_hz, 2)
-        target = neck + np.einsum("nij,nj->ni", r_up, local)
+        target = neck + matvec3(r_up, local)
         dofs = arm_ik(b.body, dofs, side, target, swivel_deg=rng.uniform(10, 35))
         dofs[:, DOF[f"{side}_wrist"]] = np.radians(rng.uniform(-20, 0))
     if posture == "seated" and b.seat is not None:
@@ -690,12 +710,16 @@ def _place_desk(b: MotionBuilder, pose: np.ndarray):
     yaw = b.yaw
     forward = np.array([np.cos(yaw), np.sin(yaw)])
     hands = 0.5 * (rel[LM["left_hand"], :2] + rel[LM["right_hand"], :2])
-    reach = float(np.dot(hands, forward))
-    centre = b.xy + forward * (reach + 0.25)
+    reach = float(hands[0] * forward[0] + hands[1] * forward[1])
     pelvis_z = b.landmarks_now()[LM["pelvis"], 2]
-    height = float(rel[LM["left_hand"], 2] + pelvis_z - 0.03)
-    b.add_box(Box("desk", (float(centre[0]), float(centre[1])), (0.7, 1.2), yaw,
-                  float(np.clip(height, 0.6, 0.8)), support=False, occluder=True))
+    height = float(np.clip(rel[LM["left_hand"], 2] + pelvis_z - 0.03, 0.6, 0.8))
+    # the top (the knees go under it) and a front panel at its far edge
+    centre = b.xy + forward * (reach + 0.2)
+    b.add_box(Box("desk", (float(centre[0]), float(centre[1])), (0.7, 1.2), yaw, height,
+                  support=False, occluder=True, bottom=height - 0.04))
+    panel = b.xy + forward * (reach + 0.53)
+    b.add_box(Box("desk panel", (float(panel[0]), float(panel[1])), (0.03, 1.2), yaw, height,
+                  support=False, occluder=True, bottom=0.12))
 
 
 # --- falling down -------------------------------------------------------------------------
@@ -717,7 +741,7 @@ def falling_down(b: MotionBuilder, duration: float, direction: str = None,
     start[DOF["root_yaw"]] = b.yaw
     hand = b.subject.dominant
     # of a few random end poses, the one lying flattest (trunk lowest) on the floor
-    candidates = [_fall_keys(b, start, direction, hand) for _ in range(6)]
+    candidates = [_fall_keys(b, start, direction, hand) for _ in range(8)]
     mid1, mid2, end = min(candidates, key=lambda keys: _rest_height(b, keys[2], "torso")
                           + _rest_height(b, keys[2], None))
     n = b.frames(descent)
@@ -740,6 +764,39 @@ def falling_down(b: MotionBuilder, duration: float, direction: str = None,
     if remaining > 0:
         movements = (rng.random() < 0.6) if movements is None else movements
         _lying_idle(b, b.pose, remaining, movements)
+
+
+def _push_off(b: MotionBuilder, crouch: np.ndarray, takeoff: np.ndarray, speed: float):
+    """Push-off from ``crouch``: the pelvis rises with constant acceleration to ``speed`` while
+    the feet stay planted (legs by inverse kinematics) and the heels rise at the end."""
+    body = b.body
+    now = b.landmarks_now()
+    z0 = now[LM["pelvis"], 2]
+    heel_max = body["foot_length"] * np.sin(np.radians(28))
+    leg = body["thigh"] + body["shank"]
+    z1 = body["ankle_height"] + heel_max + 0.985 * leg * np.cos(np.radians(6)) + body["hip_drop"]
+    t_push = float(np.clip(2.0 * max(z1 - z0, 0.05) / speed, 0.18, 0.45))
+    n = b.frames(t_push)
+    tau = np.arange(1, n + 1) / n
+    dofs = keyframes([0.0, t_push], [crouch, takeoff], n, b.rate_hz, warp=smoothstep)
+    pelvis = np.tile([now[LM["pelvis"], 0], now[LM["pelvis"], 1], 0.0], (n, 1))
+    pelvis[:, 2] = z0 + (z1 - z0) * tau ** 2
+    heel = heel_max * smoothstep((tau - 0.35) / 0.65)
+    for side in ("left", "right"):
+        ankle = np.tile(now[LM[f"{side}_ankle"]], (n, 1))
+        ankle[:, 2] = body["ankle_height"] + heel
+        _leg_to_target(body, dofs, pelvis, side, ankle)
+        flat = (dofs[:, DOF[f"{side}_knee"]] + dofs[:, DOF["root_pitch"]]
+                - dofs[:, DOF[f"{side}_hip_flex"]])
+        dofs[:, DOF[f"{side}_ankle"]] = flat - np.arcsin(np.clip(heel / body["foot_length"], 0, 1))
+    return dofs
+
+
+def _rest_com(b: MotionBuilder, pose: np.ndarray) -> float:
+    """Height of the centre of mass when ``pose`` stands on the floor."""
+    from .body import centre_of_mass
+    rel = landmarks_rel(b.body, pose)
+    return float(np.max(b.body.radii() - rel[:, 2]) + centre_of_mass(rel[None])[0, 2])
 
 
 def _rest_height(b: MotionBuilder, pose: np.ndarray, landmark: str) -> float:
@@ -789,11 +846,18 @@ def _fall_keys(b: MotionBuilder, start: np.ndarray, direction: str, hand: str):
             mid2 = k(start, root_pitch=45, trunk_flex=10, both_hip_flex=40, both_knee=35,
                      both_ankle=-5, both_shoulder_flex=110, both_elbow=20, neck_flex=-25)
         end = k(start, root_pitch=88, trunk_flex=0, both_hip_flex=rng.uniform(0, 25),
-                both_knee=rng.uniform(5, 45), both_ankle=-30,
-                both_shoulder_flex=rng.uniform(30, 140), both_shoulder_abd=rng.uniform(10, 80),
-                both_shoulder_rot=rng.uniform(0, 90),
-                both_elbow=rng.uniform(20, 100), neck_flex=-rng.uniform(15, 40),
+                both_knee=rng.uniform(5, 45), both_ankle=-30, neck_flex=-rng.uniform(15, 40),
                 neck_twist=rng.choice([-1, 1]) * rng.uniform(0, 70))
+        for side in ("left", "right"):   # prone arms: by the sides, overhead, or bent flat
+            style = rng.choice(["sides", "overhead", "flat"])
+            arm = {"sides": dict(shoulder_flex=rng.uniform(-5, 20), shoulder_abd=rng.uniform(5, 40),
+                                 shoulder_rot=0, elbow=rng.uniform(0, 30)),
+                   "overhead": dict(shoulder_flex=rng.uniform(150, 175),
+                                    shoulder_abd=rng.uniform(5, 35), shoulder_rot=0,
+                                    elbow=rng.uniform(0, 30)),
+                   "flat": dict(shoulder_flex=rng.uniform(0, 20), shoulder_abd=rng.uniform(70, 100),
+                                shoulder_rot=90, elbow=rng.uniform(50, 110))}[style]
+            end = set_deg(end, **{f"{side}_{d}": v for d, v in arm.items()})
     elif direction == "backward":
         mid1 = k(start, root_pitch=-8, trunk_flex=20, both_hip_flex=30, both_knee=45,
                  both_ankle=flat_foot_ankle_deg(-8, 30, 45), both_shoulder_flex=35,
@@ -803,7 +867,7 @@ def _fall_keys(b: MotionBuilder, start: np.ndarray, direction: str, hand: str):
                  neck_flex=25)
         end = k(start, root_pitch=-86, trunk_flex=rng.uniform(0, 10),
                 both_hip_flex=rng.uniform(10, 50), both_knee=rng.uniform(10, 70), both_ankle=10,
-                both_shoulder_flex=rng.uniform(-20, 40), both_shoulder_abd=rng.uniform(40, 90),
+                both_shoulder_flex=rng.uniform(0, 40), both_shoulder_abd=rng.uniform(40, 90),
                 both_elbow=rng.uniform(10, 60), neck_flex=rng.uniform(0, 25),
                 neck_twist=rng.uniform(-40, 40))
     else:

@@ -178,17 +178,59 @@ def _rz(a):
                      np.stack([z, z, o], -1)], -2)
 
 
+# Products of 3x3 rotations written out element by element: numpy's matmul/einsum may pick
+# BLAS or SIMD paths by memory alignment, which changes the last bits from run to run and
+# would break "same command, same bytes".
+def matmul3(a, b):
+    """(...,3,3) x (...,3,3) -> (...,3,3), deterministic."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    for i in range(3):
+        for k in range(3):
+            out[..., i, k] = (a[..., i, 0] * b[..., 0, k] + a[..., i, 1] * b[..., 1, k]
+                              + a[..., i, 2] * b[..., 2, k])
+    return out
+
+
+def matvec3(rot, vec):
+    """(...,3,3) x (...,3) -> (...,3), deterministic."""
+    rot, vec = np.asarray(rot, dtype=float), np.asarray(vec, dtype=float)
+    return np.stack([rot[..., i, 0] * vec[..., 0] + rot[..., i, 1] * vec[..., 1]
+                     + rot[..., i, 2] * vec[..., 2] for i in range(3)], -1)
+
+
+def tmatvec3(rot, vec):
+    """(...,3,3)^T x (...,3) -> (...,3), deterministic."""
+    rot, vec = np.asarray(rot, dtype=float), np.asarray(vec, dtype=float)
+    return np.stack([rot[..., 0, i] * vec[..., 0] + rot[..., 1, i] * vec[..., 1]
+                     + rot[..., 2, i] * vec[..., 2] for i in range(3)], -1)
+
+
+def cross3(a, b):
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], -1)
+
+
 def _apply(rot, vec):
     """rot (T,3,3) @ vec (3,) or (T,3) -> (T,3)."""
     vec = np.broadcast_to(np.asarray(vec, dtype=float), rot.shape[:-2] + (3,))
-    return np.einsum("tij,tj->ti", rot, vec)
+    return matvec3(rot, vec)
+
+
+def _chain(*rotations):
+    out = rotations[0]
+    for r in rotations[1:]:
+        out = matmul3(out, r)
+    return out
 
 
 def root_rotation(dofs: np.ndarray) -> np.ndarray:
     """(T,3,3) pelvis orientation: Rz(yaw) Ry(pitch) Rx(-roll) Rz(spin)."""
     d = np.atleast_2d(dofs)
-    return (_rz(d[:, DOF["root_yaw"]]) @ _ry(d[:, DOF["root_pitch"]])
-            @ _rx(-d[:, DOF["root_roll"]]) @ _rz(d[:, DOF["root_spin"]]))
+    return _chain(_rz(d[:, DOF["root_yaw"]]), _ry(d[:, DOF["root_pitch"]]),
+                  _rx(-d[:, DOF["root_roll"]]), _rz(d[:, DOF["root_spin"]]))
 
 
 def forward_kinematics(body: Body, dofs: np.ndarray) -> Tuple[np.ndarray, Dict[str, np.ndarray]]:
@@ -204,19 +246,19 @@ def forward_kinematics(body: Body, dofs: np.ndarray) -> Tuple[np.ndarray, Dict[s
     r_root = root_rotation(d)
 
     half = 0.5
-    r_trunk_step = (_ry(half * d[:, DOF["trunk_flex"]]) @ _rx(-half * d[:, DOF["trunk_lat"]])
-                    @ _rz(half * d[:, DOF["trunk_twist"]]))
-    r_lower = r_root @ r_trunk_step
+    r_trunk_step = _chain(_ry(half * d[:, DOF["trunk_flex"]]), _rx(-half * d[:, DOF["trunk_lat"]]),
+                          _rz(half * d[:, DOF["trunk_twist"]]))
+    r_lower = matmul3(r_root, r_trunk_step)
     spine = _apply(r_lower, (0.0, 0.0, L["spine_height"]))
-    r_upper = r_lower @ r_trunk_step
+    r_upper = matmul3(r_lower, r_trunk_step)
     # The torso landmark is on the upper trunk segment when above the spine landmark.
     if L["torso_height"] >= L["spine_height"]:
         torso = spine + _apply(r_upper, (0.0, 0.0, L["torso_height"] - L["spine_height"]))
     else:
         torso = _apply(r_lower, (0.0, 0.0, L["torso_height"]))
     neck = spine + _apply(r_upper, (0.0, 0.0, L["neck_height"] - L["spine_height"]))
-    r_head = (r_upper @ _ry(d[:, DOF["neck_flex"]]) @ _rx(-d[:, DOF["neck_lat"]])
-              @ _rz(d[:, DOF["neck_twist"]]))
+    r_head = _chain(r_upper, _ry(d[:, DOF["neck_flex"]]), _rx(-d[:, DOF["neck_lat"]]),
+                    _rz(d[:, DOF["neck_twist"]]))
     head = neck + _apply(r_head, (0.0, 0.0, L["head_height"]))
     out[:, LM["spine"]] = spine
     out[:, LM["torso"]] = torso
@@ -227,19 +269,19 @@ def forward_kinematics(body: Body, dofs: np.ndarray) -> Tuple[np.ndarray, Dict[s
         g = lambda name: d[:, DOF[f"{side}_{name}"]]  # noqa: E731
         shoulder = neck + _apply(r_upper, (0.0, sign * L["shoulder_half_width"],
                                            -L["shoulder_drop"]))
-        r_arm = (r_upper @ _ry(-g("shoulder_flex")) @ _rx(sign * g("shoulder_abd"))
-                 @ _rz(-sign * g("shoulder_rot")))
+        r_arm = _chain(r_upper, _ry(-g("shoulder_flex")), _rx(sign * g("shoulder_abd")),
+                       _rz(-sign * g("shoulder_rot")))
         elbow = shoulder + _apply(r_arm, (0.0, 0.0, -L["upper_arm"]))
-        r_fore = r_arm @ _ry(-g("elbow"))
+        r_fore = matmul3(r_arm, _ry(-g("elbow")))
         wrist = elbow + _apply(r_fore, (0.0, 0.0, -L["forearm"]))
-        hand = wrist + _apply(r_fore @ _ry(-g("wrist")), (0.0, 0.0, -L["hand"]))
+        hand = wrist + _apply(matmul3(r_fore, _ry(-g("wrist"))), (0.0, 0.0, -L["hand"]))
         hip = _apply(r_root, (0.0, sign * L["hip_half_width"], -L["hip_drop"]))
-        r_thigh = (r_root @ _ry(-g("hip_flex")) @ _rx(sign * g("hip_abd"))
-                   @ _rz(-sign * g("hip_rot")))
+        r_thigh = _chain(r_root, _ry(-g("hip_flex")), _rx(sign * g("hip_abd")),
+                         _rz(-sign * g("hip_rot")))
         knee = hip + _apply(r_thigh, (0.0, 0.0, -L["thigh"]))
-        r_shank = r_thigh @ _ry(g("knee"))
+        r_shank = matmul3(r_thigh, _ry(g("knee")))
         ankle = knee + _apply(r_shank, (0.0, 0.0, -L["shank"]))
-        r_foot = r_shank @ _ry(-g("ankle"))
+        r_foot = matmul3(r_shank, _ry(-g("ankle")))
         foot = ankle + _apply(r_foot, (L["foot_length"], 0.0, -L["foot_drop"]))
         heel = ankle + _apply(r_foot, (-L["heel_back"], 0.0,
                                        -(L["ankle_height"] - LANDMARK_RADIUS["heel"])))

@@ -32,10 +32,10 @@ CONTACT_EPS = 0.01
 
 @dataclass(frozen=True)
 class Box:
-    """Furniture: a box on the floor, ``size`` (length along its yaw, width), top at ``height``.
+    """Furniture: a box, ``size`` (length along its yaw, width), from ``bottom`` up to ``height``.
 
     ``support``: landmarks above it rest on its top (seat, sofa, bed); ``occluder``: it hides
-    what is behind it from the sensor (desk, sofa, table).
+    what is behind it from the sensor (a desk top and its front panel, a sofa).
     """
 
     kind: str
@@ -45,6 +45,7 @@ class Box:
     height: float
     support: bool = True
     occluder: bool = True
+    bottom: float = 0.0
 
     def local(self, xy: np.ndarray) -> np.ndarray:
         c, s = np.cos(self.yaw), np.sin(self.yaw)
@@ -59,12 +60,13 @@ class Box:
         c, s = np.cos(dyaw), np.sin(dyaw)
         x, y = self.center
         return Box(self.kind, (c * x - s * y + dx, s * x + c * y + dy), self.size,
-                   self.yaw + dyaw, self.height, self.support, self.occluder)
+                   self.yaw + dyaw, self.height, self.support, self.occluder, self.bottom)
 
     def as_dict(self) -> Dict:
         return {"kind": self.kind, "center": [float(v) for v in self.center],
                 "size": [float(v) for v in self.size], "yaw": float(self.yaw),
-                "height": float(self.height), "support": self.support, "occluder": self.occluder}
+                "height": float(self.height), "bottom": float(self.bottom),
+                "support": self.support, "occluder": self.occluder}
 
 
 EDGE_BEVEL = 0.10
@@ -94,8 +96,9 @@ def support_height(boxes: SequenceType[Box], xy: np.ndarray) -> np.ndarray:
 class RootSolver:
     """Stateful pelvis placement (module docstring); feed it chunks of joint angles.
 
-    A run of ``flight`` frames starts a ballistic phase whose take-off speed gives a flight
-    as long as the run; the body then lands when its lowest landmark meets a support.
+    A run of ``flight`` frames starts a ballistic phase of the centre of mass, with the
+    vertical speed the push-off reached (or, if it reached little, the speed that gives a
+    flight as long as the run); the body lands when its lowest landmark meets a support.
     """
 
     HISTORY = 5
@@ -111,6 +114,8 @@ class RootSolver:
         self._steps: List[np.ndarray] = []
         self._z: Optional[float] = None
         self._prev_com: Optional[np.ndarray] = None
+        self._com_vz: Optional[float] = None
+        self._flight_used = False
         self._air: Optional[Tuple[float, float, float, np.ndarray]] = None  # z0, vz, tau, v_xy
 
     def _grounded_z(self, rel: np.ndarray, xy: np.ndarray) -> float:
@@ -134,11 +139,16 @@ class RootSolver:
         dt = 1.0 / self.rate_hz
         com_rel = centre_of_mass(rel)
         for t in range(n):
-            if flight[t] and self._air is None and self._z is not None:
+            if not flight[t]:
+                self._flight_used = False
+            if flight[t] and self._air is None and self._z is not None and not self._flight_used:
+                self._flight_used = True   # one take-off per run of flight frames
                 run = 1
                 while t + run < n and flight[t + run]:
                     run += 1
                 vz = 0.5 * GRAVITY * (run + 1) * dt
+                if self._com_vz is not None and self._com_vz > 0.2:
+                    vz = self._com_vz   # the take-off speed the push-off reached
                 com0 = np.array([self.xy[0], self.xy[1], self._z]) + self._prev_com
                 v_xy = (self._carry_velocity() if takeoff_velocity is None
                         else np.asarray(takeoff_velocity, dtype=float) * dt)
@@ -182,6 +192,8 @@ class RootSolver:
                 z = self._grounded_z(rel[t], self.xy)
                 floor = support_height(self.boxes, self.xy + rel[t, :, :2])
                 contact = (z + rel[t, :, 2] - self._radii - floor) < CONTACT_EPS
+            if self._z is not None and self._prev_com is not None:
+                self._com_vz = (z + com_rel[t, 2] - self._z - self._prev_com[2]) / dt
             self._prev_contact = contact
             self._prev_rel = rel[t].copy()
             self._prev_com = com_rel[t].copy()
@@ -196,6 +208,8 @@ class RootSolver:
         other._steps = [s.copy() for s in self._steps]
         other._z = self._z
         other._prev_com = None if self._prev_com is None else self._prev_com.copy()
+        other._com_vz = self._com_vz
+        other._flight_used = self._flight_used
         other._air = self._air
         return other
 

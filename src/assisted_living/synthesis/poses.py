@@ -8,7 +8,7 @@ import numpy as np
 from scipy.interpolate import PchipInterpolator
 from scipy.signal import lfilter
 
-from .body import DOF, LM, N_DOF, Body, forward_kinematics
+from .body import DOF, LM, N_DOF, Body, cross3, forward_kinematics, tmatvec3
 
 SIDES = ("left", "right")
 SIDE_SIGN = {"left": 1.0, "right": -1.0}
@@ -180,7 +180,7 @@ def arm_ik(body: Body, poses: np.ndarray, side: str, target_rel: np.ndarray,
     rel, frames = forward_kinematics(body, poses)
     rot = frames["upper_trunk"]
     target = np.broadcast_to(np.asarray(target_rel, dtype=float), (n, 3))
-    v = np.einsum("nji,nj->ni", rot, target - rel[:, LM[f"{side}_shoulder"]])
+    v = tmatvec3(rot, target - rel[:, LM[f"{side}_shoulder"]])
     a, b = body["upper_arm"], body["forearm"] + body["hand"]
     dist = np.linalg.norm(v, axis=1)
     u = v / np.maximum(dist, 1e-9)[:, None]
@@ -188,12 +188,12 @@ def arm_ik(body: Body, poses: np.ndarray, side: str, target_rel: np.ndarray,
     cos_shoulder = np.clip((a * a + dist * dist - b * b) / (2 * a * dist), -1.0, 1.0)
     sin_shoulder = np.sqrt(1.0 - cos_shoulder ** 2)
     down = np.array([0.0, 0.0, -1.0])
-    ref = down - (u @ down)[:, None] * u
+    ref = down - (-u[:, 2])[:, None] * u
     norm = np.linalg.norm(ref, axis=1)
     fallback = np.array([1.0, 0.0, 0.0]) - u[:, :1] * u
     ref = np.where(norm[:, None] > 1e-6, ref, fallback)
     ref /= np.linalg.norm(ref, axis=1, keepdims=True)
-    out_dir = np.cross(u, ref) * sign
+    out_dir = cross3(u, ref) * sign
     # make "out" point away from the body midline
     flip = out_dir[:, 1] * sign < 0
     out_dir[flip] *= -1
@@ -213,7 +213,7 @@ def arm_ik(body: Body, poses: np.ndarray, side: str, target_rel: np.ndarray,
     r1[:, 0, 0], r1[:, 0, 1], r1[:, 0, 2] = cf, sf * sa, sf * ca
     r1[:, 1, 0], r1[:, 1, 1], r1[:, 1, 2] = 0.0, ca, -sa
     r1[:, 2, 0], r1[:, 2, 1], r1[:, 2, 2] = -sf, cf * sa, cf * ca
-    w = np.einsum("nji,nj->ni", r1, fa)
+    w = tmatvec3(r1, fa)
     elbow_flex = np.arccos(np.clip(-w[:, 2], -1.0, 1.0))
     rotation = np.arctan2(-sign * w[:, 1], w[:, 0])
     poses[:, DOF[f"{side}_shoulder_flex"]] = flex

@@ -179,15 +179,16 @@ def run(script: Dict, seed: Optional[int] = None, where: str = "scenario",
             acts.generate(b, seg["activity"], seg.get("duration"), **options)
         except (ValueError, TypeError) as exc:
             _err(f"{where}: segments[{i}] ({seg['activity']})", str(exc))
-    motion = b.finish({"activity": "scenario", "scenario": str(script["name"])})
+    name = str(script.get("name", "scenario"))
+    motion = b.finish({"activity": "scenario", "scenario": name})
     if noise_model is None:
         noise_model = (SensorModel.from_dict({**sensor_model("calibrated").as_dict(), **noise})
                        if isinstance(noise, dict) else sensor_model(noise))
     seq = motion_to_sequence(motion, pose, noise_model, sensor_rng, subject,
                              activity=_main_label(motion.labels),
-                             extra={"scenario": str(script["name"]), "synthesis_seed": str(seed),
+                             extra={"scenario": name, "synthesis_seed": str(seed),
                                     "noise": noise if isinstance(noise, str) else "custom"})
-    return ScenarioResult(str(script["name"]), motion, pose, seq, subject)
+    return ScenarioResult(name, motion, pose, seq, subject)
 
 
 def run_file(path, seed: Optional[int] = None) -> ScenarioResult:

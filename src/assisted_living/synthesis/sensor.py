@@ -27,6 +27,7 @@ import numpy as np
 from scipy.signal import lfilter
 
 from ..skeleton import get_joint_model
+from .body import cross3, matmul3, matvec3, tmatvec3
 from .motion import Box
 
 FOV_H_DEG = 57.0
@@ -61,17 +62,19 @@ class SensorPose:
         ct, st = np.cos(t), np.sin(t)
         rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
         ry = np.array([[ct, 0.0, -st], [0.0, 1.0, 0.0], [st, 0.0, ct]])
-        return rz @ ry
+        return matmul3(rz, ry)
 
     @property
     def origin(self) -> np.ndarray:
         return np.array([self.x, self.y, self.height])
 
     def world_to_sensor(self, points: np.ndarray) -> np.ndarray:
-        return (np.asarray(points, dtype=float) - self.origin) @ self.rotation()
+        points = np.asarray(points, dtype=float)
+        return tmatvec3(np.broadcast_to(self.rotation(), points.shape + (3,)), points - self.origin)
 
     def sensor_to_world(self, points: np.ndarray) -> np.ndarray:
-        return np.asarray(points, dtype=float) @ self.rotation().T + self.origin
+        points = np.asarray(points, dtype=float)
+        return matvec3(np.broadcast_to(self.rotation(), points.shape + (3,)), points) + self.origin
 
     def as_dict(self) -> Dict[str, float]:
         return {k: float(v) for k, v in asdict(self).items()}
@@ -179,7 +182,7 @@ def _ray_hits_box(origin: np.ndarray, points: np.ndarray, box: Box) -> np.ndarra
     o = local(np.broadcast_to(origin, points.shape))
     p = local(points)
     d = p - o
-    lo = np.array([-box.size[0] / 2, -box.size[1] / 2, 0.0])
+    lo = np.array([-box.size[0] / 2, -box.size[1] / 2, box.bottom])
     hi = np.array([box.size[0] / 2, box.size[1] / 2, box.height])
     with np.errstate(divide="ignore", invalid="ignore"):
         t1 = (lo - o) / d
@@ -246,9 +249,9 @@ def observe(joints_world: np.ndarray, times: np.ndarray, joint_model: str, pose:
     measured = true.copy()
     scale = np.array([model.extremity_scale if nm in _EXTREMITIES else 1.0 for nm in names])
     u = true / np.maximum(dist, 1e-9)[..., None]
-    e1 = np.cross(u, [0.0, 0.0, 1.0])
+    e1 = cross3(u, np.broadcast_to([0.0, 0.0, 1.0], u.shape))
     e1 /= np.maximum(np.linalg.norm(e1, axis=-1), 1e-9)[..., None]
-    e2 = np.cross(e1, u)
+    e2 = cross3(e1, u)
     sigma_d_white = (model.white_depth_a + model.white_depth_b * dist ** 2) * scale
     sigma_l_white = model.white_lateral_b * dist * scale
     sigma_d_corr = model.corr_depth_b * dist ** 2 * scale
