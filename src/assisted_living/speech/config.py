@@ -1,0 +1,111 @@
+"""Validated parameters of nodes/say and nodes/recognizer (defaults mirror config/say.yaml
+and config/recognizer.yaml). A bad or unknown parameter raises ValueError naming it."""
+import math
+import os
+from dataclasses import dataclass, fields
+
+SAY_BACKENDS = ("auto", "sound_play", "espeak", "file")
+AUDIO_SOURCES = ("topic", "microphone")
+
+
+def _from_params(cls, params):
+    params = dict(params or {})
+    known = {f.name for f in fields(cls)}
+    unknown = sorted(set(params) - known)
+    if unknown:
+        raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(known)}")
+    return cls(**params)
+
+
+def _number(name, value, low=None, high=None, strict_low=False, integer=False):
+    kinds = (int,) if integer else (int, float)
+    ok = not isinstance(value, bool) and isinstance(value, kinds) and math.isfinite(value)
+    if ok and low is not None:
+        ok = value > low if strict_low else value >= low
+    if ok and high is not None:
+        ok = value <= high
+    if not ok:
+        bounds = "".join([f" {'>' if strict_low else '>='} {low}" if low is not None else "",
+                          f" <= {high}" if high is not None else ""])
+        raise ValueError(f"~{name} must be {'an integer' if integer else 'a number'}{bounds}, not {value!r}")
+
+
+def _choice(name, value, choices):
+    if value not in choices:
+        raise ValueError(f"~{name} must be one of {list(choices)}, not {value!r}")
+
+
+def _string(name, value):
+    if not isinstance(value, str):
+        raise ValueError(f"~{name} must be a string, not {value!r}")
+
+
+def _flag(name, value):
+    if not isinstance(value, bool):
+        raise ValueError(f"~{name} must be true or false, not {value!r}")
+
+
+@dataclass(frozen=True)
+class SayConfig:
+    backend: str = "auto"
+    voice: str = "en-us"
+    sound_play_voice: str = ""
+    speed: int = 150
+    volume: float = 1.0
+    words_per_minute: float = 150.0
+    output_dir: str = ""
+    realtime: bool = True
+    max_queue: int = 20
+
+    def __post_init__(self):
+        _choice("backend", self.backend, SAY_BACKENDS)
+        for name in ("voice", "sound_play_voice", "output_dir"):
+            _string(name, getattr(self, name))
+        if not self.voice:
+            raise ValueError("~voice must not be empty")
+        _number("speed", self.speed, 80, 450, integer=True)
+        _number("volume", self.volume, 0.0, 1.0)
+        _number("words_per_minute", self.words_per_minute, 0, strict_low=True)
+        _flag("realtime", self.realtime)
+        _number("max_queue", self.max_queue, 1, integer=True)
+
+    from_params = classmethod(_from_params)
+
+    def resolved_output_dir(self) -> str:
+        """``output_dir``, or ``$ROS_HOME/say`` (``~/.ros/say``) when it is empty."""
+        if self.output_dir:
+            return os.path.expanduser(self.output_dir)
+        return os.path.join(os.environ.get("ROS_HOME") or os.path.expanduser("~/.ros"), "say")
+
+
+@dataclass(frozen=True)
+class RecognizerConfig:
+    vocabulary_file: str = ""
+    min_confidence: float = 0.01
+    source: str = "topic"
+    sample_rate: int = 16000
+    microphone_device: str = ""
+    start_listening: bool = True
+    speaking_holdoff: float = 0.3
+    vad_mode: int = 0
+    vad_window: float = 0.3
+    vad_ratio: float = 0.9
+    max_utterance: float = 10.0
+    dither: bool = True
+
+    def __post_init__(self):
+        _string("vocabulary_file", self.vocabulary_file)
+        _number("min_confidence", self.min_confidence, 0.0, 1.0)
+        _choice("source", self.source, AUDIO_SOURCES)
+        _choice("sample_rate", self.sample_rate, (16000,))  # the shipped model is 16 kHz
+        if not isinstance(self.microphone_device, (str, int)) or isinstance(self.microphone_device, bool):
+            raise ValueError(f"~microphone_device must be a name or an index, not {self.microphone_device!r}")
+        _flag("start_listening", self.start_listening)
+        _number("speaking_holdoff", self.speaking_holdoff, 0.0)
+        _choice("vad_mode", self.vad_mode, (0, 1, 2, 3))
+        _number("vad_window", self.vad_window, 0.03, 2.0)
+        _number("vad_ratio", self.vad_ratio, 0.0, 1.0, strict_low=True)
+        _number("max_utterance", self.max_utterance, 0.5)
+        _flag("dither", self.dither)
+
+    from_params = classmethod(_from_params)
