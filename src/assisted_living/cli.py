@@ -14,6 +14,7 @@ SUBCOMMANDS = {
     "benchmark": ("assisted_living.cmd_benchmark", "time features, streaming DBMM, model load and training"),
     "reactions": ("assisted_living.reaction", "check a reaction table, list the incident journal"),
     "synthesize": ("assisted_living.cmd_synthesize", "synthetic skeleton datasets and scenario streams"),
+    "speech-rates": ("assisted_living.speech.rates", "recognition rate per phrase on espeak-ng WAVs of the vocabulary"),
 }
 
 
