@@ -514,6 +514,7 @@ class DBMMEnsemble(_MemberEnsemble):
         """
         if self.weight_criterion not in WEIGHT_CRITERIA:
             raise ValueError(f"weight_criterion must be one of {WEIGHT_CRITERIA}")
+        DBMMFilter(np.ones(len(self.base)), self.memory, self.floor, self.weight_mixing)
         oof, y_idx = self._fit_members(X, y, groups)
         if self.weight_criterion == "entropy":
             h = posterior_entropy(oof).mean(axis=1)                 # eq. 2.24 on training
@@ -522,7 +523,6 @@ class DBMMEnsemble(_MemberEnsemble):
             h = -np.log(np.maximum(p_true, 1e-12)).mean(axis=1)
         self.oof_entropy_ = h
         self.weights_ = entropy_weights(h)                          # eq. 2.25
-        DBMMFilter(self.weights_, self.memory, self.floor, self.weight_mixing)  # validates
         return self
 
     def predict_proba(self, X) -> np.ndarray:

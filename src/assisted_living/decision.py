@@ -40,9 +40,11 @@ import numpy as np
 RULES = ("final", "mean", "vote")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Decision:
-    """One decision: ``label`` with ``posterior`` (C,) over ``class_names``."""
+    """One decision: ``label`` with ``posterior`` (C,) over ``class_names``; ``confidence``
+    is ``posterior[label]``; ``early`` marks a risk decision before the window's end (its
+    ``window_start`` is then the start of the run above the threshold)."""
 
     label: str
     posterior: np.ndarray
