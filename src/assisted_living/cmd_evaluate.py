@@ -7,6 +7,7 @@ Fixed model (issue 4), no retraining:
       --map 'still=standing still,talking on the phone=talking on the phone' --out DIR
 Writes DIR/results.json, DIR/confusion_<method>.png and prints a Markdown table.
 """
+import os
 import pathlib
 import sys
 import time
@@ -39,10 +40,15 @@ def add_arguments(parser):
     parser.add_argument("--feature-set", default="thesis", help="thesis (default) or extended")
     parser.add_argument("--smooth-span", type=int, default=11,
                         help="moving-average span of eq. 3.8, 1 = off (default 11)")
+    parser.add_argument("--context", choices=("recording", "segment"),
+                        help="utkinect: compute features over each whole recording and cut "
+                             "the labelled segments out of them ('recording', default), or over "
+                             "each segment alone ('segment')")
     parser.add_argument("--no-calibrate", dest="calibrate", action="store_false",
                         help="use the base classifiers' raw probabilities")
     parser.add_argument("--memory", type=int, default=5, help="DBMM memory s (default 5)")
-    parser.add_argument("--jobs", type=int, default=1, help="folds in parallel (default 1)")
+    parser.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
+                        help="folds in parallel processes (default: 2, or 1 on one core)")
     parser.add_argument("--cache-dir", default=None,
                         help="feature cache (default artifacts/cache/features; 'none' = off)")
     parser.add_argument("--model", help="evaluate this trained model directory unchanged")
@@ -87,7 +93,13 @@ def _cross_validation(args, methods, out_dir) -> int:
     if classes is not None:
         seqs = [s for s in seqs if any(str(l) in classes for l in s.labels)]
         if not seqs:
-            raise SystemExit(f"no sequence has a label among {classes}")
+            raise ValueError(f"no sequence has a label among {classes}")
+    else:
+        # the dataset's own class order (the thesis's figure 5.2 for UTKinect)
+        present = {str(l) for s in seqs for l in s.labels}
+        order = {"utkinect": datasets.UTKINECT_ACTIONS, "msr_action3d": datasets.MSR_ACTIONS}
+        known = [c for c in order.get(args.dataset, ()) if c in present]
+        classes = known + sorted(present - set(known))
     rate = float(seqs[0].rate_hz)
     window = args.window or evaluation.default_window(args.dataset, rate)
     config = evaluation.FeatureConfig(window=window, feature_set=args.feature_set,
@@ -95,7 +107,15 @@ def _cross_validation(args, methods, out_dir) -> int:
     cache = None if (args.cache_dir or "").lower() == "none" else \
         (args.cache_dir or _repo() / "artifacts" / "cache" / "features")
     t0 = time.time()
-    feats = evaluation.sequence_features(seqs, config, cache_dir=cache, progress=not args.quiet)
+    context_mode = args.context or ("recording" if args.dataset == "utkinect" else "segment")
+    context = None
+    if context_mode == "recording":
+        if args.dataset != "utkinect":
+            raise ValueError("--context recording applies to utkinect only (the other "
+                             "datasets' files are whole sequences)")
+        context = datasets.load_utkinect_recordings(args.data_dir, joints=args.joints or 20)
+    feats = evaluation.sequence_features(seqs, config, cache_dir=cache, progress=not args.quiet,
+                                         context=context)
     feature_seconds = time.time() - t0
     groups = [("all", list(range(len(seqs))))]
     if args.dataset == "msr_action3d":
@@ -108,6 +128,7 @@ def _cross_validation(args, methods, out_dir) -> int:
         "feature_set": args.feature_set, "joint_model": seqs[0].joint_model,
         "n_features": int(feats[0].shape[1]),
         "parameters": {"window": window, "smooth_span": args.smooth_span,
+                       "feature_context": context_mode,
                        "calibrate": args.calibrate, "memory": args.memory,
                        "normaliser": "min-max of the training folds, test values clipped to [0, 1]",
                        "base_classifiers": "GaussianNB; linear SVC C=1 one-vs-one, Platt scaling; "

@@ -250,6 +250,43 @@ def load_utkinect(data_dir=None, joints: int = 20, labels_file: str = "actionLab
     return sequences
 
 
+UTKINECT_UNLABELLED = "(unlabelled)"
+
+
+def load_utkinect_recordings(data_dir=None, joints: int = 20,
+                             recordings: Optional[Iterable[str]] = None) -> Dict[str, Sequence]:
+    """Each whole ``joints_sSS_eEE.txt`` recording as one Sequence, keyed ``sSS_eEE``.
+
+    Frame labels are the ``actionLabel.txt`` segment containing the frame (the later one
+    where two segments share a boundary frame), else ``UTKINECT_UNLABELLED``. Used as the
+    continuous context of the segments of :func:`load_utkinect` (same frames and times).
+    """
+    folder = dataset_dir("utkinect", data_dir)
+    table = read_utkinect_labels(folder / "actionLabel.txt")
+    wanted = set(recordings) if recordings is not None else None
+    out: Dict[str, Sequence] = {}
+    for recording, segments in table.items():
+        if wanted is not None and recording not in wanted:
+            continue
+        joints_path = folder / f"joints_{recording}.txt"
+        ids, positions = read_utkinect_joints(joints_path)
+        valid = np.isfinite(positions).all(axis=-1) & (np.abs(positions).sum(axis=-1) > 0)
+        positions, valid, model_name = _map_joints(positions, valid, joints)
+        labels = np.full(len(ids), UTKINECT_UNLABELLED, dtype=object)
+        for action, start, end, _line in sorted((s for s in segments if s[1] is not None),
+                                                key=lambda s: s[1]):
+            labels[(ids >= start) & (ids <= end)] = action
+        rate_hz = UTKINECT_VIDEO_RATE_HZ / float(np.median(np.diff(ids))) if len(ids) > 1 \
+            else UTKINECT_VIDEO_RATE_HZ
+        subject, trial = recording.split("_")
+        out[recording] = Sequence.from_sensor_positions(
+            positions, valid=valid, times=ids / UTKINECT_VIDEO_RATE_HZ, labels=labels,
+            subject=subject, activity=UTKINECT_UNLABELLED, joint_model=model_name,
+            rate_hz=rate_hz, source=f"UTKinect-Action3D {joints_path.name}",
+            extra={"recording": recording, "trial": trial, "dataset": "utkinect"})
+    return out
+
+
 # --------------------------------------------------------------------------------------
 # CAD-60
 

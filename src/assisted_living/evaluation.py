@@ -14,7 +14,8 @@ base classifiers per fold serves all five methods:
 Metrics (thesis table 5.1): frame-level accuracy, macro precision and macro recall over
 all test frames of all folds pooled, per-class precision and recall, the confusion matrix
 (rows true, columns predicted, frame counts). ``sequence_accuracy``: the class of the
-final DBMM posterior for DBMM, the majority of frame decisions for the other methods,
+final DBMM posterior for DBMM (the thesis's rule, section 3.3; DBMM also reports
+``sequence_accuracy_majority``), the majority of frame decisions for the other methods,
 against the sequence's main label.
 
 Protocols (``make_folds``):
@@ -109,8 +110,16 @@ def _sequence_key(seq: Sequence, config: FeatureConfig, code: str) -> str:
 
 
 def sequence_features(sequences: SequenceType[Sequence], config: FeatureConfig,
-                      cache_dir=None, progress: bool = True) -> List[np.ndarray]:
+                      cache_dir=None, progress: bool = True,
+                      context: Optional[Mapping[str, Sequence]] = None) -> List[np.ndarray]:
     """(T_i, F) features of each sequence, moving-averaged with ``config.smooth_span``.
+
+    ``context`` (recording id -> the whole recording, e.g.
+    ``datasets.load_utkinect_recordings``): a sequence cut out of a recording
+    (``extra['recording']``) gets the rows of the recording's features at its frames, so
+    its first frames' speeds use the frames recorded just before it (as a continuous
+    sensor stream would) and the moving average runs over the stream instead of stopping
+    at the cut. Frames outside the labelled segments are never scored or trained on.
 
     With ``cache_dir`` each sequence's matrix is kept in ``<cache_dir>/<sha1>.npy``, keyed
     by the sequence's arrays, the configuration and the source of the feature code, so a
@@ -121,6 +130,20 @@ def sequence_features(sequences: SequenceType[Sequence], config: FeatureConfig,
     code = _features_code_digest() if cache_dir else ""
     if cache_dir:
         pathlib.Path(cache_dir).mkdir(parents=True, exist_ok=True)
+    if context is not None:
+        parents = {}
+        out = []
+        for seq in tqdm(sequences, desc="features", unit="seq", disable=not progress, leave=False):
+            key = seq.extra.get("recording")
+            if key not in context:
+                raise ValueError(f"no context recording {key!r} for sequence {seq.source!r}")
+            if key not in parents:
+                parents[key] = sequence_features([context[key]], config, cache_dir, False)[0]
+            rows = np.flatnonzero(np.isin(context[key].times, seq.times))
+            if len(rows) != len(seq):
+                raise ValueError(f"sequence {seq.source!r} is not a cut of recording {key!r}")
+            out.append(parents[key][rows])
+        return out
     out = []
     for seq in tqdm(sequences, desc="features", unit="seq", disable=not progress, leave=False):
         path = pathlib.Path(cache_dir) / (_sequence_key(seq, config, code) + ".npy") if cache_dir else None
@@ -197,7 +220,8 @@ def _fit_predict_fold(train_feats, train_labels, train_groups, test_feats, class
 
     ``train_groups`` (one id per training sequence) keeps the calibration folds inside the
     training data from splitting a sequence (or recording). Returns method -> [(frame
-    class indices (T,), sequence class index)] per test sequence.
+    class indices (T,), sequence class index[, majority class index])] per test sequence:
+    DBMM's sequence class is its final posterior's, and it adds the majority of its frames.
     """
     from .dbmm import DBMMEnsemble
     x_train = np.concatenate(train_feats)
@@ -225,7 +249,9 @@ def _fit_predict_fold(train_feats, train_labels, train_groups, test_feats, class
         if dbmm_filter is not None:
             dbmm_filter.reset()
             posterior = dbmm_filter.filter_sequence(seq_raw)[:, order]
-            out["DBMM"].append((posterior.argmax(axis=1), int(posterior[-1].argmax())))
+            frames = posterior.argmax(axis=1)
+            out["DBMM"].append((frames, int(posterior[-1].argmax()),
+                                int(np.bincount(frames, minlength=posterior.shape[1]).argmax())))
     return out
 
 
@@ -305,17 +331,17 @@ def cross_validate(sequences: SequenceType[Sequence], features: SequenceType[np.
                    n_jobs: int = 1, progress: bool = True) -> CrossValidationResult:
     """Run ``protocol`` over ``sequences`` (frame labels ``seq.labels``) with their ``features``.
 
-    Frames whose label is not in ``classes`` (default: every label present) are left out of
-    training and of the scores; a test sequence is still filtered over all its frames.
+    Frames whose label is not in ``classes`` (default: every label present; classes absent
+    from ``sequences`` are dropped, order kept) are left out of training and of the
+    scores; a test sequence is still filtered over all its frames.
     Folds run in ``n_jobs`` processes (joblib); results do not depend on ``n_jobs``.
     """
     from tqdm import tqdm
     unknown = [m for m in methods if m not in METHODS]
     if unknown:
         raise ValueError(f"unknown methods {unknown}; known: {', '.join(METHODS)}")
-    if classes is None:
-        classes = sorted({str(l) for s in sequences for l in s.labels})
-    classes = list(classes)
+    present = {str(l) for s in sequences for l in s.labels}
+    classes = sorted(present) if classes is None else [c for c in classes if c in present]
     labels = _label_indices(sequences, classes)
     seq_label = np.array([classes.index(s.activity) if s.activity in classes else -1 for s in sequences])
     folds = make_folds(sequences, protocol)
@@ -345,6 +371,7 @@ def cross_validate(sequences: SequenceType[Sequence], features: SequenceType[np.
         from joblib import Parallel, delayed
         results = Parallel(n_jobs=n_jobs, return_as="generator")(delayed(job)(f) for f in folds)
     pooled = {m: ([], [], [], []) for m in methods}
+    seq_majority: Dict[str, List[bool]] = {m: [] for m in methods}
     per_fold: Dict[str, List[float]] = {m: [] for m in methods}
     per_fold_metrics: Dict[str, List[Dict[str, object]]] = {m: [] for m in methods}
     for fold, test, predictions in tqdm(results, total=len(folds), desc=f"{protocol} folds",
@@ -353,13 +380,15 @@ def cross_validate(sequences: SequenceType[Sequence], features: SequenceType[np.
             continue
         for m in methods:
             fold_true, fold_pred, fold_seq_true, fold_seq_pred = [], [], [], []
-            for i, (frames, seq_pred) in zip(test, predictions[m]):
+            for i, (frames, seq_pred, *majority) in zip(test, predictions[m]):
                 keep = labels[i] >= 0
                 fold_true.append(labels[i][keep])
                 fold_pred.append(frames[keep])
                 if seq_label[i] >= 0:
                     fold_seq_true.append(seq_label[i])
                     fold_seq_pred.append(seq_pred)
+                    if majority:
+                        seq_majority[m].append(majority[0] == seq_label[i])
             y_true, y_pred = np.concatenate(fold_true), np.concatenate(fold_pred)
             for acc, values in zip(pooled[m], (y_true, y_pred, fold_seq_true, fold_seq_pred)):
                 acc.append(np.asarray(values))
@@ -378,6 +407,8 @@ def cross_validate(sequences: SequenceType[Sequence], features: SequenceType[np.
                 metrics[f"pooled_{key}"] = metrics[key]
                 metrics[key] = float(np.mean(values))
                 metrics[f"{key}_std"] = float(np.std(values))
+        if seq_majority[m]:
+            metrics["sequence_accuracy_majority"] = float(np.mean(seq_majority[m]))
         methods_out[m] = metrics
     return CrossValidationResult(classes=classes, methods=methods_out, folds=len(folds),
                                  per_fold=per_fold)

@@ -247,3 +247,16 @@ def test_data_dir_resolution(tmp_path, monkeypatch):
     assert datasets.dataset_dir("utkinect", tmp_path / "utkinect") == tmp_path / "utkinect"
     monkeypatch.delenv(datasets.DATA_ENV)
     assert datasets.data_root().name == "datasets"
+
+
+def test_utkinect_recordings_hold_the_segments():
+    folder = require_dataset("utkinect")
+    (rec,) = datasets.load_utkinect_recordings(folder, recordings=["s01_e01"]).values()
+    segments = datasets.load_utkinect(folder, recordings=["s01_e01"])
+    assert len(rec) == 560 - 15  # rows minus duplicate ids
+    for seg in segments:
+        rows = np.isin(rec.times, seg.times)
+        assert rows.sum() == len(seg)
+        np.testing.assert_array_equal(rec.positions[rows], seg.positions)
+    assert rec.labels[0] == datasets.UTKINECT_UNLABELLED  # frame 190, before 'walk' at 252
+    assert set(rec.labels) == set(datasets.UTKINECT_ACTIONS) | {datasets.UTKINECT_UNLABELLED}

@@ -187,3 +187,24 @@ def test_smoke_msr_cross_subject_slice():
     assert cv.folds == 1 and cv.methods["DBMM"]["sequences"] == sum(s.subject in ("s02", "s04", "s06") for s in seqs)
     print({m: round(v["accuracy"], 3) for m, v in cv.methods.items()})
     assert cv.methods["DBMM"]["accuracy"] > 0.6  # chance: 1/3
+
+
+def test_features_in_recording_context():
+    whole = synthetic_sequence("walking", "s1", n_frames=60, seed=2)
+    cut = synthetic_sequence("walking", "s1", n_frames=60, seed=2)
+    keep = slice(20, 40)
+    cut.positions, cut.positions_torso, cut.valid = cut.positions[keep], cut.positions_torso[keep], cut.valid[keep]
+    cut.times, cut.labels = cut.times[keep], cut.labels[keep]
+    config = evaluation.FeatureConfig(window=10)
+    alone = evaluation.sequence_features([cut], config, progress=False)[0]
+    (in_context,) = evaluation.sequence_features([cut], config, progress=False,
+                                                 context={cut.extra["recording"]: whole})
+    full = evaluation.sequence_features([whole], config, progress=False)[0]
+    np.testing.assert_array_equal(in_context, full[20:40])
+    speeds = slice(120, 120 + 14)  # torso-frame speeds of the 206 thesis features
+    assert np.all(in_context[0, speeds] > 0) and not np.allclose(alone, in_context)
+    other = synthetic_sequence("walking", "s1", n_frames=10, seed=3, start_time=100.0)
+    other.extra["recording"] = cut.extra["recording"]
+    with pytest.raises(ValueError, match="is not a cut of recording"):
+        evaluation.sequence_features([other], config, progress=False,
+                                     context={cut.extra["recording"]: whole})
