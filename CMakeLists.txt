@@ -6,9 +6,9 @@ find_package(catkin REQUIRED COMPONENTS message_generation std_msgs geometry_msg
 catkin_python_setup()
 
 # Every msg/*.msg and srv/*.srv is generated; adding one needs no edit here.
-file(GLOB MSG_FILES RELATIVE ${PROJECT_SOURCE_DIR}/msg ${PROJECT_SOURCE_DIR}/msg/*.msg)
+file(GLOB MSG_FILES CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/msg ${PROJECT_SOURCE_DIR}/msg/*.msg)
 add_message_files(FILES ${MSG_FILES})
-file(GLOB SRV_FILES RELATIVE ${PROJECT_SOURCE_DIR}/srv ${PROJECT_SOURCE_DIR}/srv/*.srv)
+file(GLOB SRV_FILES CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/srv ${PROJECT_SOURCE_DIR}/srv/*.srv)
 if(SRV_FILES)
   add_service_files(FILES ${SRV_FILES})
 endif()
@@ -16,7 +16,7 @@ generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 
 catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
 
-file(GLOB NODE_SCRIPTS ${PROJECT_SOURCE_DIR}/nodes/*)
+file(GLOB NODE_SCRIPTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/nodes/*)
 catkin_install_python(PROGRAMS ${NODE_SCRIPTS} scripts/assisted-living
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY launch config models msg
@@ -24,7 +24,7 @@ install(DIRECTORY launch config models msg
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
-  file(GLOB ROSTEST_FILES ${PROJECT_SOURCE_DIR}/test/*.test)
+  file(GLOB ROSTEST_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/*.test)
   foreach(T ${ROSTEST_FILES})
     add_rostest(${T})
   endforeach()
