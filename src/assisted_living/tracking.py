@@ -345,7 +345,8 @@ class SkeletonTracker:
 
     Call :meth:`update` often (faster than the tracker's rate); each new tick of the followed
     user comes out once. A user is visible while its torso frame is younger than
-    ``lost_timeout`` seconds; the followed user is lost when it is no longer visible.
+    ``lost_timeout`` seconds; the followed user stays tracked while any of its joints is
+    (ticks without a fresh torso are dropped with a warning) and is lost when none is.
     ``pinned_user_id`` (0 = none) restricts the stream to one openni_tracker user id.
     ``settle_time`` (s) is how long a half-arrived tick may wait for its other joints,
     counted from when the tracker first sees it (not from its stamp: transport delays vary).
@@ -393,8 +394,17 @@ class SkeletonTracker:
     def update(self, buffer, now_ns: int) -> TrackerUpdate:
         out = TrackerUpdate()
         visible = self.visible_users(buffer, now_ns)
+        samples = None
+        if self.user_id is not None and self.user_id not in visible:
+            # torso stale or gone: the followed user stays tracked while any joint is fresh
+            # (its ticks are dropped with a warning), and is lost when all are stale
+            samples = self.reader.sample_user(buffer, self.user_id)
+            newest = self.reader.newest_stamp(samples)
+            if newest is not None and now_ns - newest <= self.lost_timeout_ns:
+                visible[self.user_id] = math.inf
         visible_ids = tuple(sorted(visible))
         chosen = choose_user(self.user_id, visible, self.pinned_user_id)
+        chosen_before = self.user_id
         seconds = self.lost_timeout_ns / NS_PER_S
         if self.user_id is not None and chosen != self.user_id:
             self.visible_user_ids = visible_ids
@@ -417,7 +427,8 @@ class SkeletonTracker:
             self._change(out, self.state, self.user_id or self.last_user_id, reason, now_ns)
         if self.user_id is None:
             return out
-        samples = self.reader.sample_user(buffer, self.user_id)
+        if samples is None or self.user_id != chosen_before:
+            samples = self.reader.sample_user(buffer, self.user_id)
         newest = self.reader.newest_stamp(samples)
         if newest is None or (self._handled_ns is not None and newest <= self._handled_ns):
             return out

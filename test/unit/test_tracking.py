@@ -311,3 +311,28 @@ def test_skeleton_message_round_trip_and_no_nan():
     ok = frame.valid & np.isfinite(frame.positions).all(axis=1)
     np.testing.assert_array_equal(back.positions[ok], frame.positions[ok])
     np.testing.assert_array_equal(back.positions_torso[ok], frame.positions_torso[ok])
+
+
+def test_followed_user_without_torso_stays_tracked_with_warnings_then_lost():
+    seq = walking_in_place(1)
+    buffer = new_buffer()
+    tracker = _tracker(lost_timeout=0.3, settle_time=0.0)
+    fill(buffer, 1, seq.positions[0], [0, 0, 0, 1], T0)
+    assert tracker.update(buffer, T0 + 1).frame is not None
+    for k in range(1, 15):                  # 0.47 s of ticks whose torso never comes
+        stamp = T0 + k * TICK
+        fill(buffer, 1, seq.positions[0], [0, 0, 0, 1], stamp, skip=(TORSO,))
+        out = tracker.update(buffer, stamp + 1000)
+        assert out.frame is None and tracker.state == TRACKED and not out.changes
+        assert out.warnings and "torso" in out.warnings[0]
+    out = tracker.update(buffer, T0 + 14 * TICK + int(0.31 * NS_PER_S))
+    assert [c.state for c in out.changes] == [LOST] and out.frame is None
+
+
+def test_a_user_without_torso_is_never_chosen():
+    seq = walking_in_place(1)
+    buffer = new_buffer()
+    fill(buffer, 3, seq.positions[0], [0, 0, 0, 1], T0, skip=(TORSO,))
+    tracker = _tracker()
+    out = tracker.update(buffer, T0 + 1)
+    assert out.frame is None and tracker.state == LOST and tracker.visible_user_ids == ()
