@@ -68,8 +68,10 @@ torso-relative coordinates (floored at (1 mm)^2; the paper uses sensor coordinat
 depend on where the person stands), the autocorrelation energy ``E_r`` of the absolute
 pose difference between consecutive frames (full 2-D autocorrelation of the J x 3 matrix,
 (2J-1) x 5 values, summed squares; computed through the FFT), and the torso-relative joint
-positions divided by the frame's mean bone length (3J, scale-free posture): 3 + 3J more
-values (254 for 15 joints, 385 for 20).
+positions divided by the frame's mean bone length (3J, scale-free posture), and the
+temporal groups 2, 3, 4 and 6 again over a longer window ``long_window`` (default 4 t_w:
+motion direction over ~1 s, which separates e.g. sitting down from standing up):
+254 + 80 = 334 values for 15 joints, 385 + 106 = 491 for 20.
 """
 from typing import Dict, List, Optional, Tuple, Union
 
@@ -77,7 +79,7 @@ import numpy as np
 
 from .skeleton import JointModel, get_joint_model
 
-FEATURE_VERSION = "1"
+FEATURE_VERSION = "2"  # 2: the extended set gained the long-window temporal groups
 """Bump when any feature's computation changes: models made with another version are refused."""
 FEATURE_SETS = ("thesis", "extended")
 UNDEFINED_ANGLE = np.pi / 2
@@ -133,13 +135,19 @@ class _Layout:
         if self.feature_set == "extended":
             names += ["energy:upper_velocity", "energy:log_pose", "energy:autocorrelation"]
             names += [f"posture:{j}:{a}" for j in jn for a in "xyz"]
+            names += [f"speed_torso_long:{jn[j]}" for j in self.torso_speed_joints]
+            names += [f"speed_sensor_long:{j}" for j in jn]
+            names += [f"velocity_long:{j}:{a}" for j in jn for a in "xyz"]
+            names += [f"angle_change_long:{jn[v]}" for _a, v, _b in self.angles]
         return names
 
 
 class _Params:
-    def _init_params(self, joint_model, window, rate_hz, feature_set, eig_floor, min_bone):
+    def _init_params(self, joint_model, window, rate_hz, feature_set, eig_floor, min_bone,
+                     long_window):
         self.joint_model = joint_model
         self.window = window
+        self.long_window = long_window
         self.rate_hz = rate_hz
         self.feature_set = feature_set
         self.eig_floor = eig_floor
@@ -157,6 +165,23 @@ class _Params:
         if not (np.isfinite(self.min_bone) and self.min_bone > 0):
             raise ValueError(f"min_bone must be positive, got {self.min_bone!r}")
         self.window = int(self.window)
+        if self.long_window is not None:
+            if isinstance(self.long_window, bool) or int(self.long_window) != self.long_window \
+                    or self.long_window < 1:
+                raise ValueError(f"long_window must be an integer >= 1 frames or None, "
+                                 f"got {self.long_window!r}")
+            self.long_window = int(self.long_window)
+
+    @property
+    def long_window_frames(self) -> int:
+        """The extended set's second time scale: ``long_window``, default 4 * window."""
+        return self.long_window if self.long_window is not None else 4 * self.window
+
+    def _scales(self) -> List[int]:
+        """The windows of the temporal groups: [window], plus the long one (extended)."""
+        if self.feature_set == "extended":
+            return [self.window, self.long_window_frames]
+        return [self.window]
 
     @property
     def model(self) -> JointModel:
@@ -187,7 +212,8 @@ class _Params:
         """The constructor parameters (for model manifests)."""
         return {"joint_model": self.model.name, "window": self.window,
                 "rate_hz": float(self.rate_hz), "feature_set": self.feature_set,
-                "eig_floor": float(self.eig_floor), "min_bone": float(self.min_bone)}
+                "eig_floor": float(self.eig_floor), "min_bone": float(self.min_bone),
+                "long_window": self.long_window}
 
 
 # ---------------------------------------------------------------------------------------
@@ -295,14 +321,19 @@ def _posture(rel, layout: _Layout):
     return (rel / scale[:, None, None]).reshape(len(rel), -1)
 
 
-def _assemble(rel, sensor, rel_ref, sensor_ref, sensor_prev, angles, angles_ref, dt,
-              layout: _Layout, eig_floor: float):
+def _assemble(rel, sensor, angles, sensor_prev, refs, layout: _Layout, eig_floor: float):
+    """Columns of one batch of frames. ``refs``: one (rel_ref, sensor_ref, angles_ref, dt)
+    per time scale, the window first (the long window follows in the extended set)."""
+    rel_ref, sensor_ref, angles_ref, dt = refs[0]
     parts = [_log_covariance(rel, layout, eig_floor)]
     parts += list(_temporal(rel, sensor, rel_ref, sensor_ref, dt, layout))
     parts += [angles, angles - angles_ref]
     if layout.feature_set == "extended":
         parts += [_energies(rel, sensor, sensor_ref, sensor_prev, dt, layout),
                   _posture(rel, layout)]
+        long_rel, long_sensor, long_angles, long_dt = refs[1]
+        parts += list(_temporal(rel, sensor, long_rel, long_sensor, long_dt, layout))
+        parts += [angles - long_angles]
     return np.concatenate(parts, axis=1)
 
 
@@ -334,12 +365,13 @@ class FeatureExtractor(_Params):
     Parameters: ``joint_model`` ("openni15", "kinect20" or a JointModel), ``window`` (t_w,
     frames; thesis: 10, and 1 on UTKinect), ``rate_hz`` (nominal frame rate, used when no
     time stamps are given), ``feature_set`` ("thesis" or "extended"), ``eig_floor`` (m^2),
-    ``min_bone`` (m).
+    ``min_bone`` (m), ``long_window`` (frames, extended set only; None = 4 * window).
     """
 
     def __init__(self, joint_model="openni15", window=10, rate_hz=30.0, feature_set="thesis",
-                 eig_floor=1e-6, min_bone=1e-3):
-        self._init_params(joint_model, window, rate_hz, feature_set, eig_floor, min_bone)
+                 eig_floor=1e-6, min_bone=1e-3, long_window=None):
+        self._init_params(joint_model, window, rate_hz, feature_set, eig_floor, min_bone,
+                          long_window)
 
     def transform(self, positions, valid, times=None) -> np.ndarray:
         """Features of one sequence.
@@ -358,14 +390,15 @@ class FeatureExtractor(_Params):
                 raise ValueError(f"times must be ({n_frames},) finite seconds")
         rel, sensor = _impute_batch(positions, valid, layout.torso)
         t_index = np.arange(n_frames)
-        ref = np.maximum(t_index - self.window, 0)
         prev = np.maximum(t_index - 1, 0)
-        lag = (t_index - ref).astype(float)
-        dt = _window_dt(lag, times, t_index, ref, self.rate_hz)
-        dt = np.where(lag > 0, dt, 0.0)
         angles = _angles(rel, layout, self.min_bone)
-        return _assemble(rel, sensor, rel[ref], sensor[ref], sensor[prev], angles, angles[ref],
-                         dt, layout, self.eig_floor)
+        refs = []
+        for window in self._scales():
+            ref = np.maximum(t_index - window, 0)
+            lag = (t_index - ref).astype(float)
+            dt = _window_dt(lag, times, t_index, ref, self.rate_hz)
+            refs.append((rel[ref], sensor[ref], angles[ref], np.where(lag > 0, dt, 0.0)))
+        return _assemble(rel, sensor, angles, sensor[prev], refs, layout, self.eig_floor)
 
     def transform_sequence(self, sequence, use_times: bool = True) -> np.ndarray:
         """``transform`` of an ``assisted_living.sequence_io.Sequence`` (its time stamps
@@ -399,12 +432,13 @@ class StreamingFeatureExtractor(_Params):
     ``push(positions (J, 3), valid (J,), timestamp=None) -> (n_features,)`` for each frame
     in order; ``reset()`` before a new person or after a gap. Time stamps are either given
     on every push since the last reset or on none (nominal ``rate_hz``); mixing raises.
-    Keeps only the last ``window`` frames.
+    Keeps only the last ``window`` frames (``long_window`` in the extended set).
     """
 
     def __init__(self, joint_model="openni15", window=10, rate_hz=30.0, feature_set="thesis",
-                 eig_floor=1e-6, min_bone=1e-3):
-        self._init_params(joint_model, window, rate_hz, feature_set, eig_floor, min_bone)
+                 eig_floor=1e-6, min_bone=1e-3, long_window=None):
+        self._init_params(joint_model, window, rate_hz, feature_set, eig_floor, min_bone,
+                          long_window)
         self.reset()
 
     def reset(self) -> None:
@@ -435,19 +469,21 @@ class StreamingFeatureExtractor(_Params):
         rel, sensor = self._impute(positions, valid)
         angles = _angles(rel, layout, self.min_bone)
         history = self._history
-        if history:
-            ref = history[-self.window] if len(history) >= self.window else history[0]
-            prev = history[-1]
-            lag = np.array([float(min(self._frame_count, self.window))])
-            times = np.array([ref[3], timestamp]) if uses_times else None
-            dt = _window_dt(lag, times, np.array([1]), np.array([0]), self.rate_hz)
-        else:
-            ref = prev = (rel, sensor, angles, timestamp)
-            dt = np.array([0.0])
-        out = _assemble(rel, sensor, ref[0], ref[1], prev[1], angles, ref[2], dt, layout,
-                        self.eig_floor)
+        refs = []
+        for window in self._scales():
+            if history:
+                ref = history[-window] if len(history) >= window else history[0]
+                lag = np.array([float(min(self._frame_count, window))])
+                times = np.array([ref[3], timestamp]) if uses_times else None
+                dt = _window_dt(lag, times, np.array([1]), np.array([0]), self.rate_hz)
+            else:
+                ref = (rel, sensor, angles, timestamp)
+                dt = np.array([0.0])
+            refs.append((ref[0], ref[1], ref[2], dt))
+        prev = history[-1][1] if history else sensor
+        out = _assemble(rel, sensor, angles, prev, refs, layout, self.eig_floor)
         history.append((rel, sensor, angles, timestamp))
-        if len(history) > self.window:
+        if len(history) > max(self._scales()):
             del history[0]
         self._frame_count += 1
         return out[0]

@@ -61,12 +61,29 @@ def test_feature_counts_match_the_thesis():
         assert out.shape == (12, f.n_features)
 
 
-def test_extended_set_adds_energies_and_posture():
-    for model, expected in (("openni15", 206 + 3 + 45), ("kinect20", 322 + 3 + 60)):
+def test_extended_set_adds_energies_posture_and_a_long_window():
+    for model, expected in (("openni15", 206 + 3 + 45 + 80), ("kinect20", 322 + 3 + 60 + 106)):
         f = FeatureExtractor(model, feature_set="extended")
         assert f.n_features == expected
         assert f.feature_names()[:FeatureExtractor(model).n_features] == \
             FeatureExtractor(model).feature_names()
+        assert f.long_window_frames == 40 and f.params()["long_window"] is None
+
+
+def test_long_window_speed_and_angle_change():
+    v = np.array([0.0, 0.0, -0.5])
+    frames = standing()[None] + (np.arange(12) / 30.0)[:, None, None] * v
+    frames[6] += np.array([0.3, 0.0, 0.0])                          # one displaced frame
+    f = FeatureExtractor("openni15", window=1, feature_set="extended", long_window=4)
+    out = f.transform(frames, ones(12, 15))
+    short = group(f, out, "speed_sensor")[:, 0]
+    long = group(f, out, "speed_sensor_long")[:, 0]
+    np.testing.assert_allclose(long[[2, 4, 5, 11]], 0.5, rtol=1e-9)   # frames 2 and 4: lag < 4
+    assert short[6] > 5.0 and long[10] == pytest.approx(
+        np.linalg.norm(frames[10, 0] - frames[6, 0]) / (4 / 30.0))
+    np.testing.assert_allclose(group(f, out, "angle_change_long"), 0.0, atol=1e-12)
+    with pytest.raises(ValueError):
+        FeatureExtractor(feature_set="extended", long_window=0)
 
 
 def test_bad_parameters_raise():
