@@ -7,27 +7,31 @@ JSGF grammar of the vocabulary's phrases and scores it:
 
 * the grammar search always answers with *some* phrase, even for "banana", and pocketsphinx
   gives no posterior in grammar mode (``hyp().prob`` is meaningless there), so
-* the confidence is a likelihood ratio against a free phone loop: the same audio is decoded
-  a second time by pocketsphinx's all-phone search (context-independent phones, phone
-  bigram), and ``confidence = exp(mean over the phrase's frames of (ln p_phrase - ln
-  p_phone_loop))``, the per-frame geometric mean of the acoustic likelihood ratio, clipped to
-  1. Speech that fits the phrase about as well as the best free phone sequence scores near
-  1; speech that only fits the grammar because it had to (out-of-vocabulary words, noise)
-  scores low.
+* the confidence is an acoustic likelihood ratio: pocketsphinx normalises every frame's
+  senone (tied HMM state) scores by the best one evaluated in that frame, so a word
+  segment's acoustic score is (in pocketsphinx's scaled log units) ``sum over its frames of ln p(x | path state) - ln p(x | best
+  state)``. ``confidence = exp(mean of that over the phrase's frames)``, in (0, 1]: near 1
+  when the phrase's states are the best local match, low when the speech only fits the
+  grammar because it had to (out-of-vocabulary words, noise). A free phone loop as the
+  competitor was tried (a second, all-phone pass) and added nothing measurable; all-senone
+  scoring (``compallsen``) was no better on the espeak-ng tests and slower.
 
 An utterance is accepted only if the grammar reached its end (a whole phrase, not a partial
 path) and its confidence is at least ``min_confidence``; otherwise the ``Decoding`` says why
 it was rejected, and nothing is guessed.
 """
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Iterable, List, Optional
+
+import numpy as np
 
 from .audio import SAMPLE_RATE, SAMPLE_WIDTH, read_wav
 from .vocabulary import Vocabulary, build_jsgf
 
 FRAME_RATE = 100  # pocketsphinx feature frames per second
-_GRAMMAR, _PHONE_LOOP = "phrases", "phone_loop"
+_GRAMMAR = "phrases"
 
 
 @dataclass(frozen=True)
@@ -134,16 +138,16 @@ class Recognizer:
     """Decodes utterances of ``vocabulary`` (a ``Vocabulary``) and accepts those whose
     confidence (module docstring) is at least ``min_confidence``.
 
-    ``dither`` adds pocketsphinx's 1/2-bit noise (seeded by ``seed``, so results repeat):
-    stretches of digital silence, as in synthesised WAVs, otherwise give ill-defined
-    features. ``min_words_duration`` s: shorter phrase spans are rejected as clicks.
-    ``hmm``, ``dictionary`` and the phone bigram ``phone_lm`` of the phone loop default to
-    the US English model shipped in the pocketsphinx wheel."""
+    ``dither`` adds +-1 LSB of noise seeded by ``seed`` (the same audio always gives the same
+    result): stretches of digital silence, as in synthesised WAVs, otherwise give
+    ill-defined features. ``min_words_duration`` s: shorter phrase spans are rejected as clicks.
+    ``hmm`` and ``dictionary`` default to the US English model shipped in the pocketsphinx
+    wheel."""
 
     def __init__(self, vocabulary: Vocabulary, min_confidence: float = 0.01,
                  sample_rate: int = SAMPLE_RATE, dither: bool = True, seed: int = 1,
                  min_words_duration: float = 0.1, hmm: Optional[str] = None,
-                 dictionary: Optional[str] = None, phone_lm: Optional[str] = None):
+                 dictionary: Optional[str] = None):
         import pocketsphinx
         if not isinstance(vocabulary, Vocabulary):
             raise TypeError("vocabulary must be an assisted_living.speech.Vocabulary")
@@ -156,8 +160,9 @@ class Recognizer:
         self.min_confidence = float(min_confidence)
         self.sample_rate = sample_rate
         self.min_words_frames = int(round(min_words_duration * FRAME_RATE))
-        options = dict(lm=None, samprate=sample_rate, dither=bool(dither), seed=int(seed),
-                       loglevel="FATAL")
+        self.dither, self.seed = bool(dither), int(seed)
+        # each utterance is decoded whole, with its own cepstral mean (batch)
+        options = dict(lm=None, samprate=sample_rate, cmn="batch", loglevel="FATAL")
         if hmm:
             options["hmm"] = hmm
         if dictionary:
@@ -166,6 +171,7 @@ class Recognizer:
             self._decoder = pocketsphinx.Decoder(**options)
         except (ValueError, RuntimeError) as e:
             raise ValueError(f"pocketsphinx cannot start with {options}: {e}") from None
+        self._initial_cmn = self._decoder.get_cmn()
         missing = [w for w in vocabulary.words if self._decoder.lookup_word(w) is None]
         if missing:
             raise ValueError(f"words {missing} are not in the pronunciation dictionary "
@@ -173,8 +179,7 @@ class Recognizer:
         self.grammar = build_jsgf(vocabulary.phrases)
         try:
             self._decoder.add_jsgf_string(_GRAMMAR, self.grammar)
-            self._decoder.add_allphone_file(
-                _PHONE_LOOP, phone_lm or pocketsphinx.get_model_path("en-us/en-us-phone.lm.bin"))
+            self._decoder.activate_search(_GRAMMAR)
         except (ValueError, RuntimeError) as e:
             raise ValueError(f"pocketsphinx refused the grammar: {e}\n{self.grammar}") from None
         self._phrases = set(vocabulary.phrases)
@@ -182,6 +187,11 @@ class Recognizer:
     def _search(self, name: str, pcm: bytes):
         d = self._decoder
         d.activate_search(name)
+        # no memory of earlier utterances (cepstral mean, noise estimate): same audio, same result
+        d.set_cmn(self._initial_cmn)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)  # "unnecessary", yet it resets the noise estimate
+            d.start_stream()
         d.start_utt()
         d.process_raw(pcm, full_utt=True)
         d.end_utt()
@@ -202,6 +212,10 @@ class Recognizer:
 
         if duration * FRAME_RATE < self.min_words_frames:
             return rejected("", "too short")
+        if self.dither:
+            x = np.frombuffer(pcm, dtype="<i2").astype(np.int32)
+            x += np.random.default_rng(self.seed).integers(-1, 2, x.size)
+            pcm = np.clip(x, -32768, 32767).astype("<i2").tobytes()
         text, segments = self._search(_GRAMMAR, pcm)
         if not text:
             return rejected("", "no phrase of the grammar fits")
@@ -211,9 +225,8 @@ class Recognizer:
         start, end = words[0][1], words[-1][2]
         if end - start < self.min_words_frames:
             return rejected(text, "too short")
-        _, phones = self._search(_PHONE_LOOP, pcm)
-        confidence = _likelihood_ratio_confidence(
-            [s for s in segments if start <= s[1] and s[2] <= end], phones, start, end)
+        confidence = _senone_ratio_confidence([s for s in segments if start <= s[1] and s[2] <= end],
+                                              end - start)
         if confidence < self.min_confidence:
             return rejected(text, f"confidence below {self.min_confidence:g}", confidence)
         return Decoding(text, confidence, True, "", duration)
@@ -245,18 +258,12 @@ def _log_score(linear: float) -> float:
     return math.log(linear) if linear > 0 else -math.inf
 
 
-def _likelihood_ratio_confidence(phrase_segments, phone_segments, start: int, end: int) -> float:
-    """exp(mean per frame of ln p_phrase - ln p_phone_loop) over frames [start, end),
-    clipped to [0, 1]. Phone segments that straddle the span count in proportion to their
-    overlap."""
-    frames = end - start
-    phrase = sum(_log_score(s[3]) for s in phrase_segments)
-    loop = 0.0
-    for _, s0, s1, score in phone_segments:
-        overlap = min(s1, end) - max(s0, start)
-        if overlap > 0:
-            loop += _log_score(score) * overlap / (s1 - s0)
-    ratio = (phrase - loop) / frames
+def _senone_ratio_confidence(phrase_segments, frames: int) -> float:
+    """exp(mean per frame of ln p(frame | phrase path) - ln p(frame | best senone)), in [0, 1].
+
+    pocketsphinx normalises the senone scores of every frame by the best one, so a segment's
+    acoustic score is already the log ratio against the best-matching acoustic state."""
+    ratio = sum(_log_score(s[3]) for s in phrase_segments) / frames
     if math.isnan(ratio) or ratio == -math.inf:
         return 0.0
     return min(1.0, math.exp(ratio))
