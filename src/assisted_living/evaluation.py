@@ -662,3 +662,17 @@ def false_alarm_table(results: Mapping[str, object]) -> str:
         lines.append(f"| {r} | {per_class[r]['false_alarms']} | "
                      f"{'n/a' if rate is None else f'{rate:.2f}'} |")
     return "\n".join(lines)
+
+
+def confusion_markdown(confusion, classes, digits: int = 1) -> str:
+    """A Markdown table of the row-normalised confusion matrix in percent (rows: true)."""
+    cm = np.asarray(confusion, dtype=float)
+    rows = cm.sum(axis=1, keepdims=True)
+    pct = np.divide(100.0 * cm, rows, out=np.zeros_like(cm), where=rows > 0)
+    lines = ["| true \\ predicted | " + " | ".join(classes) + " |",
+             "|---|" + "---|" * len(classes)]
+    for name, row in zip(classes, pct):
+        cells = [f"**{v:.{digits}f}**" if i == j else f"{v:.{digits}f}"
+                 for j, (i, v) in enumerate(zip([classes.index(name)] * len(row), row))]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)

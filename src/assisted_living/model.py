@@ -22,25 +22,22 @@ missing, incomplete or corrupt directory.
 import datetime
 import hashlib
 import json
+import os
 import pathlib
 import sys
 from typing import Dict, List, Mapping, Optional, Sequence as SequenceType
 
 import numpy as np
 
-from . import features as features_module
 from .activities import RISK_ACTIVITIES
 from .dbmm import DBMMEnsemble
 from .decision import WindowDecider
-from .features import FeatureExtractor, StreamingFeatureExtractor
+from .features import FEATURE_VERSION, FeatureExtractor, StreamingFeatureExtractor
 from .preprocessing import MinMaxNormalizer, moving_average
 from .sequence_io import Sequence, atomic_write_text
 
 MODEL_FORMAT = "assisted_living activity model"
 MODEL_FORMAT_VERSION = 1
-FEATURE_VERSION = str(getattr(features_module, "FEATURE_VERSION", "1"))
-"""Version of the feature computation a model is made with (features.FEATURE_VERSION
-when the features module defines one)."""
 DEFAULT_DECISION = {"window_s": 5.0, "risk_threshold": 0.7, "risk_min_s": 0.5,
                     "max_gap_s": 1.0, "rule": "final"}
 _FILES = ("model.json", "arrays.npz", "manifest.json")
@@ -248,6 +245,8 @@ class ActivityModel:
         manifest.setdefault("command", " ".join(sys.argv))
         atomic_write_text(directory / "manifest.json", json.dumps(manifest, indent=2, sort_keys=True) + "\n")
         atomic_write_text(directory / "model.json", json.dumps(spec, indent=2) + "\n")
+        for name in _FILES:  # readable by the node's user (temporary files are 0600)
+            os.chmod(directory / name, 0o644)
         return directory
 
     @classmethod

@@ -103,6 +103,8 @@ def test_outputs_json_png_markdown(tmp_path):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000
     table = evaluation.markdown_table(results["methods"], "title")
     assert "| DBMM | 90.00% | 80.00% | n/a | 100.00% |" in table
+    cm = evaluation.confusion_markdown([[5, 1], [0, 4]], ["walk", "sit down"])
+    assert "| walk | **83.3** | 16.7 |" in cm and "| sit down | 0.0 | **100.0** |" in cm
 
 
 @pytest.fixture(scope="module")
