@@ -222,6 +222,25 @@ def test_file_backend_needs_a_writable_folder(tmp_path):
         tts.WavFileBackend(str(tmp_path), command="no-such-espeak")
 
 
+def _fake_espeak(folder, stderr, status):
+    folder.mkdir(exist_ok=True)
+    script = folder / "fake-espeak"
+    script.write_text(f"#!/bin/sh\ncat > /dev/null\necho '{stderr}' >&2\nexit {status}\n")
+    script.chmod(0o755)
+    return str(script)
+
+
+def test_espeak_backend_reports_a_missing_sound_device(tmp_path):
+    # espeak-ng exits 0 when ALSA has no device, but says so on stderr
+    backend = tts.EspeakBackend(command=_fake_espeak(tmp_path / "alsa", "ALSA lib pcm.c: Unknown PCM default", 0))
+    with pytest.raises(tts.SpeechError, match="no sound device"):
+        backend.speak("hello")
+    ok = tts.EspeakBackend(command=_fake_espeak(tmp_path / "ok", "", 0))
+    assert ok.speak("hello").text == "hello"
+    with pytest.raises(tts.SpeechError, match="exit status 3"):
+        tts.EspeakBackend(command=_fake_espeak(tmp_path / "fails", "", 3)).speak("hello")
+
+
 def test_sound_play_backend_sends_and_waits_the_estimate():
     sent = []
     backend = tts.SoundPlayBackend(sent.append, estimate=lambda text: 0.05)

@@ -109,7 +109,8 @@ class EspeakBackend:
         err = err.decode(errors="replace")
         # espeak-ng exits 0 when it cannot open the sound device, but says so on stderr
         if rc != 0 or re.search(r"^error:|Unknown PCM|cannot open", err, re.M):
-            raise SpeechError(f"espeak-ng could not play (no sound device?): {err.strip()[-300:]}")
+            last = (err.strip().splitlines() or [f"exit status {rc}"])[-1]
+            raise SpeechError(f"espeak-ng could not play (no sound device?): {last}")
         return Utterance(text, time.monotonic() - start)
 
     def close(self) -> None:
