@@ -1,0 +1,64 @@
+<launch>
+  <!-- The whole robot in a simulated home, no hardware (docs/home-sim.md): the mock base and
+       the navigation module explore the room; home_sim plays a scripted person and the Kinect
+       (openni_tracker's tf frames while the person is in view); tf_listener, classifica,
+       reaction, say and the recogniser run unchanged. The room, the person and the answers
+       are in config/home.yaml.
+         roslaunch assisted_living home_sim.launch                  # headless
+         roslaunch assisted_living home_sim.launch rviz:=true headless:=false
+         scripts/demo [- -rviz] [- -duration S]                       # set-up, run, live and final summary -->
+  <arg name="headless" default="true" doc="no sound device: say writes WAVs (file backend), no rviz"/>
+  <arg name="rviz" default="$(eval not arg('headless'))" doc="open config/home.rviz"/>
+  <arg name="scenario" default="" doc="the person's scenario YAML; '' = config/home.yaml's"/>
+  <arg name="reply" default="" doc="the person's reply to 'Do you need help?'; '' = config/home.yaml's, 'silence' = none"/>
+  <arg name="model_dir" default="" doc="classifica's model; '' = the package's models/default"/>
+  <arg name="say_backend" default="$(eval 'file' if arg('headless') else 'espeak')" doc="file, espeak, sound_play or auto"/>
+  <arg name="run_dir" default="$(optenv ROS_HOME /tmp)/home_sim/$(anon run)"
+       doc="this run's incident journal, robot speech WAVs and the person's WAVs"/>
+  <arg name="camera_z" default="1.1" doc="the Kinect's height on the robot (m)"/>
+  <arg name="camera_pitch" default="0.105" doc="rad, positive looks down (6 degrees)"/>
+  <arg name="monitor" default="false" doc="also run demo_monitor (one summary line per second)"/>
+  <arg name="output" default="screen"/>
+
+  <include file="$(find assisted_living)/launch/navigation.launch">
+    <arg name="camera_z" value="$(arg camera_z)"/>
+    <arg name="camera_pitch" value="$(arg camera_pitch)"/>
+  </include>
+  <!-- After navigation.launch: the home's room and start override the mock base's defaults. -->
+  <rosparam command="load" file="$(find assisted_living)/config/home.yaml"/>
+
+  <node pkg="assisted_living" type="home_sim" name="home_sim" output="$(arg output)" required="true">
+    <param if="$(eval scenario != '')" name="person/scenario_file" value="$(arg scenario)"/>
+    <rosparam if="$(eval reply not in ('', 'silence'))" param="answers/replies" subst_value="true">["$(arg reply)"]</rosparam>
+    <rosparam if="$(eval reply == 'silence')" param="answers/replies">[""]</rosparam>
+    <param name="output_dir" value="$(arg run_dir)/person"/>
+  </node>
+
+  <node pkg="assisted_living" type="tf_listener" name="tf_listener" output="$(arg output)" required="true">
+    <rosparam command="load" file="$(find assisted_living)/config/tf_listener.yaml"/>
+  </node>
+
+  <node pkg="assisted_living" type="classifica" name="classifica" output="$(arg output)" required="true">
+    <rosparam command="load" file="$(find assisted_living)/config/classifica.yaml"/>
+    <param name="model_dir" value="$(arg model_dir)"/>
+  </node>
+
+  <node pkg="assisted_living" type="reaction" name="reaction" output="$(arg output)">
+    <rosparam command="load" file="$(find assisted_living)/config/reaction.yaml"/>
+    <param name="journal_path" value="$(arg run_dir)/incidents.jsonl"/>
+  </node>
+
+  <node pkg="assisted_living" type="say" name="say" output="$(arg output)">
+    <rosparam command="load" file="$(find assisted_living)/config/say.yaml"/>
+    <param name="backend" value="$(arg say_backend)"/>
+    <param name="output_dir" value="$(arg run_dir)/say"/>
+  </node>
+
+  <node pkg="assisted_living" type="recognizer" name="recognizer" output="$(arg output)">
+    <rosparam command="load" file="$(find assisted_living)/config/recognizer.yaml"/>
+  </node>
+
+  <node if="$(arg monitor)" pkg="assisted_living" type="demo_monitor" name="demo_monitor" output="screen"/>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find assisted_living)/config/home.rviz"/>
+</launch>

@@ -1,0 +1,844 @@
+"""The simulated home: a room, its furniture, a person living a scripted scenario in it, and
+what the robot's Kinect sees of them from wherever the robot is (docs/home-sim.md).
+
+No ROS here; ``nodes/home_sim`` reads the Kinect's pose from tf, calls
+:meth:`HomeSimulator.step` at the tracker's rate and broadcasts what it returns.
+
+* **The person** (:class:`SimulatedPerson`) is a scenario of the motion synthesiser
+  (``synthesis.scenarios``, config/scenarios/*.yaml) placed in the home. The noise-free world
+  joints decide what is in view; the tracker's errors (depth noise, jitter, inferred and
+  invalid joints, dropouts) are those the synthesiser's sensor model gave the scenario's own
+  Kinect, carried into the world frame, so they keep their temporal structure. Frames that
+  Kinect lost only because the person left *its* view are observed again from the same place,
+  turned towards the person.
+* **The Kinect** (:class:`KinectSpec`, :class:`SensorView`): 57 x 43 degrees, depth 0.8-4.5 m,
+  as seen from the sensor's current pose. As in the synthesiser's sensor model, the person is
+  tracked while the torso and at least a third of the joints are in view; here the line of
+  sight to the torso must also be clear of furniture, and the person must have been in view
+  for ``acquire_delay`` s (NiTE needs a moment to pick up a new user).
+* **The tracker output** goes through :class:`~assisted_living.mock.fake_tracker.FakeTracker`:
+  the person's sequence is in the world frame and the tracker's sensor pose is moved to the
+  Kinect's every tick, so the frames are exactly what openni_tracker would broadcast.
+* **The person's answers** (:class:`AnswerScript`, :class:`Conversation`): when the robot has
+  finished saying its question, the scripted reply is due ``delay`` s later.
+* :class:`RunReport` is the demo's bookkeeping: decisions against the ground truth, the fall,
+  the dialogue, the alert.
+"""
+import math
+from dataclasses import dataclass, field
+from typing import Dict, List, Mapping, Optional, Sequence as SequenceType, Tuple
+
+import numpy as np
+
+from ..activities import FALLING_DOWN
+from ..navigation import RoomBounds
+from ..params import check_number
+from ..sequence_io import Sequence
+from ..skeleton import OPENNI15
+from ..synthesis.sensor import FOV_H_DEG, FOV_V_DEG
+from ..tracking import DEFAULT_SENSOR_FRAME, SIDES, quaternion_matrix
+from .fake_tracker import FakeTracker, SimulatedUser, TfTransform
+
+KINECT_FOV_H_DEG = FOV_H_DEG      # 57 degrees
+KINECT_FOV_V_DEG = FOV_V_DEG      # 43 degrees
+KINECT_RANGE_M = (0.8, 4.5)
+START_MODES = ("when_found", "at_start")
+ANSWER_INPUTS = ("audio", "wav")
+
+
+def _normalise(text: str) -> str:
+    from ..speech.vocabulary import normalise_phrase
+    return normalise_phrase(text)
+
+
+# -- the Kinect ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SensorView:
+    """Where the Kinect is in the world: ``rotation`` world-from-sensor (3x3, columns are the
+    sensor's x forward, y left, z up) and ``translation``, its origin in the world (m)."""
+
+    rotation: np.ndarray
+    translation: np.ndarray
+
+    def __post_init__(self):
+        r = np.asarray(self.rotation, dtype=float)
+        t = np.asarray(self.translation, dtype=float).reshape(-1)
+        if r.shape != (3, 3) or t.shape != (3,) or not (np.isfinite(r).all() and np.isfinite(t).all()):
+            raise ValueError("a sensor view needs a finite 3x3 rotation and a 3-vector")
+        if not np.allclose(r @ r.T, np.eye(3), atol=1e-6) or np.linalg.det(r) < 0:
+            raise ValueError("the sensor rotation is not a rotation matrix")
+        object.__setattr__(self, "rotation", r)
+        object.__setattr__(self, "translation", t)
+
+    @classmethod
+    def from_transform(cls, translation, quaternion_xyzw) -> "SensorView":
+        """From a tf transform world -> sensor (translation, quaternion x, y, z, w)."""
+        q = np.asarray(quaternion_xyzw, dtype=float)
+        if q.shape != (4,) or not np.isfinite(q).all() or abs(np.linalg.norm(q) - 1.0) > 1e-3:
+            raise ValueError(f"not a unit quaternion: {quaternion_xyzw}")
+        return cls(quaternion_matrix(q), translation)
+
+    @classmethod
+    def from_sensor_pose(cls, pose) -> "SensorView":
+        """From a synthesiser ``SensorPose`` (x, y, height, yaw, tilt)."""
+        return cls(pose.rotation(), pose.origin)
+
+    def to_sensor(self, points) -> np.ndarray:
+        """World points ``(..., 3)`` in the sensor frame."""
+        return (np.asarray(points, dtype=float) - self.translation) @ self.rotation
+
+    @property
+    def yaw(self) -> float:
+        """Heading of the optical axis in the world (rad)."""
+        return math.atan2(self.rotation[1, 0], self.rotation[0, 0])
+
+
+@dataclass(frozen=True)
+class KinectSpec:
+    """The Kinect's view and the tracker's rule for seeing a person."""
+
+    fov_h_deg: float = KINECT_FOV_H_DEG
+    fov_v_deg: float = KINECT_FOV_V_DEG
+    min_range: float = KINECT_RANGE_M[0]
+    max_range: float = KINECT_RANGE_M[1]
+    acquire_delay: float = 0.3
+
+    def __post_init__(self):
+        check_number("kinect/fov_h_deg", self.fov_h_deg, 0, 180, strict=True)
+        check_number("kinect/fov_v_deg", self.fov_v_deg, 0, 180, strict=True)
+        check_number("kinect/min_range", self.min_range, 0)
+        check_number("kinect/max_range", self.max_range, self.min_range, strict=True)
+        check_number("kinect/acquire_delay", self.acquire_delay, 0)
+
+    def in_view(self, points_sensor) -> np.ndarray:
+        """Which sensor-frame points ``(..., 3)`` are inside the field of view and the depth
+        range (depth is x, along the optical axis, as the Kinect measures it)."""
+        p = np.asarray(points_sensor, dtype=float)
+        x, y, z = p[..., 0], p[..., 1], p[..., 2]
+        with np.errstate(invalid="ignore"):
+            return ((x >= self.min_range) & (x <= self.max_range)
+                    & (np.abs(np.arctan2(y, x)) <= math.radians(self.fov_h_deg) / 2)
+                    & (np.abs(np.arctan2(z, x)) <= math.radians(self.fov_v_deg) / 2))
+
+    def sees(self, joints_world, view: SensorView, occluders: SequenceType = ()) -> bool:
+        """Whether the tracker can track a person with these world joints ``(J, 3)``
+        (OpenNI order): the torso and at least a third of the joints in view, and no
+        ``occluders`` box on the line of sight to the torso."""
+        joints = np.asarray(joints_world, dtype=float)
+        ok = self.in_view(view.to_sensor(joints))
+        torso = joints[OPENNI15.torso_index]
+        return bool(ok[OPENNI15.torso_index] and ok.sum() >= len(joints) // 3
+                    and not any(segment_hits_box(view.translation, torso, box) for box in occluders))
+
+    def corners(self, distance: float) -> np.ndarray:
+        """The four corners ``(4, 3)`` of the view at depth ``distance``, in the sensor frame
+        (for drawing the view)."""
+        h = distance * math.tan(math.radians(self.fov_h_deg) / 2)
+        v = distance * math.tan(math.radians(self.fov_v_deg) / 2)
+        return np.array([[distance, h, v], [distance, -h, v], [distance, -h, -v], [distance, h, -v]])
+
+
+def segment_hits_box(start, end, box, margin: float = 0.05) -> bool:
+    """Whether the segment ``start -> end`` (world, m) crosses ``box`` (a furniture
+    ``synthesis.motion.Box``) before the last ``margin`` m of the segment (a person sitting
+    on a sofa is not hidden by it)."""
+    c, s = math.cos(box.yaw), math.sin(box.yaw)
+
+    def local(p):
+        dx, dy = p[0] - box.center[0], p[1] - box.center[1]
+        return np.array([c * dx + s * dy, -s * dx + c * dy, p[2]])
+
+    o = local(np.asarray(start, dtype=float))
+    d = local(np.asarray(end, dtype=float)) - o
+    length = float(np.linalg.norm(d))
+    if length < 1e-9:
+        return False
+    lo = np.array([-box.size[0] / 2, -box.size[1] / 2, box.bottom])
+    hi = np.array([box.size[0] / 2, box.size[1] / 2, box.height])
+    t_in, t_out = 0.0, 1.0 - margin / length
+    for k in range(3):
+        if abs(d[k]) < 1e-12:
+            if o[k] < lo[k] or o[k] > hi[k]:
+                return False
+            continue
+        t1, t2 = (lo[k] - o[k]) / d[k], (hi[k] - o[k]) / d[k]
+        t_in, t_out = max(t_in, min(t1, t2)), min(t_out, max(t1, t2))
+        if t_in > t_out:
+            return False
+    return True
+
+
+# -- the home -----------------------------------------------------------------------------
+def furniture_from_dicts(items) -> list:
+    """``synthesis.motion.Box`` es from ``[{kind, center: [x, y], size: [length, width],
+    yaw_deg, height, bottom, occluder}]`` (config/home.yaml)."""
+    from ..synthesis.motion import Box
+    if not isinstance(items, (list, tuple)):
+        raise ValueError(f"~furniture must be a list, not {items!r}")
+    out = []
+    for i, item in enumerate(items):
+        where = f"furniture[{i}]"
+        if not isinstance(item, Mapping):
+            raise ValueError(f"~{where} must be a mapping")
+        unknown = set(item) - {"kind", "center", "size", "yaw_deg", "height", "bottom", "occluder"}
+        if unknown:
+            raise ValueError(f"~{where} has unknown keys {sorted(unknown)}")
+        try:
+            center = tuple(float(v) for v in item["center"])
+            size = tuple(float(v) for v in item["size"])
+            kind = str(item.get("kind", "furniture"))
+            height = float(item["height"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"~{where} needs center [x, y], size [length, width] and height: {exc}") from None
+        bottom = float(item.get("bottom", 0.0))
+        yaw = math.radians(float(item.get("yaw_deg", 0.0)))
+        if len(center) != 2 or len(size) != 2 or min(size) <= 0 or not 0 <= bottom < height \
+                or not all(math.isfinite(v) for v in center + size + (yaw, height)):
+            raise ValueError(f"~{where}: bad geometry {dict(item)}")
+        out.append(Box(kind, center, size, yaw, height, support=False,
+                       occluder=bool(item.get("occluder", True)), bottom=bottom))
+    return out
+
+
+def occupancy_grid(room: RoomBounds, boxes: SequenceType, resolution: float = 0.05,
+                   border: float = 0.25) -> Tuple[np.ndarray, Tuple[float, float]]:
+    """The room as an occupancy grid (0 free, 100 occupied), ``border`` m of wall around it,
+    furniture occupied. Returns (cells ``(height, width)`` int8 row-major from the origin,
+    origin (x, y) of cell (0, 0))."""
+    check_number("map_resolution", resolution, 0, strict=True)
+    x0, y0 = room.x_min - border, room.y_min - border
+    width = int(math.ceil((room.x_max - room.x_min + 2 * border) / resolution))
+    height = int(math.ceil((room.y_max - room.y_min + 2 * border) / resolution))
+    xs = x0 + (np.arange(width) + 0.5) * resolution
+    ys = y0 + (np.arange(height) + 0.5) * resolution
+    gx, gy = np.meshgrid(xs, ys)
+    inside = (gx >= room.x_min) & (gx <= room.x_max) & (gy >= room.y_min) & (gy <= room.y_max)
+    occupied = ~inside
+    for box in boxes:
+        occupied |= box.contains_xy(np.stack([gx, gy], -1))
+    return np.where(occupied, 100, 0).astype(np.int8), (x0, y0)
+
+
+# -- the person ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Placement:
+    """Where the scenario's room frame is in the home: rotated by ``yaw`` (rad) about its
+    origin, then moved by (x, y)."""
+
+    x: float = 0.0
+    y: float = 0.0
+    yaw: float = 0.0
+
+    def apply(self, points) -> np.ndarray:
+        p = np.array(points, dtype=float)
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        x, y = p[..., 0].copy(), p[..., 1].copy()
+        p[..., 0], p[..., 1] = c * x - s * y + self.x, s * x + c * y + self.y
+        return p
+
+
+def body_rotations(joints) -> np.ndarray:
+    """World-from-torso rotations ``(T, 3, 3)`` of OpenNI joints ``(T, 15, 3)``: x the
+    person's right, y up the trunk (hips to neck), z their back, as NiTE orients the torso
+    (docs/skeleton-stream.md). Degenerate frames keep the previous frame's rotation."""
+    j = np.asarray(joints, dtype=float)
+    idx = OPENNI15.index
+    right = (j[:, idx("right_shoulder")] - j[:, idx("left_shoulder")]
+             + j[:, idx("right_hip")] - j[:, idx("left_hip")])
+    up = j[:, idx("neck")] - 0.5 * (j[:, idx("left_hip")] + j[:, idx("right_hip")])
+    out = np.tile(np.eye(3), (len(j), 1, 1))
+    previous = np.eye(3)
+    for i in range(len(j)):
+        y_len = np.linalg.norm(up[i])
+        if y_len > 1e-6:
+            y = up[i] / y_len
+            x = right[i] - np.dot(right[i], y) * y
+            x_len = np.linalg.norm(x)
+            if x_len > 1e-6:
+                x = x / x_len
+                previous = np.column_stack([x, y, np.cross(x, y)])
+        out[i] = previous
+    return out
+
+
+def _runs(mask) -> List[Tuple[int, int]]:
+    """(start, stop) of every run of True in a 1-D boolean array."""
+    m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    edges = np.flatnonzero(m[1:] != m[:-1])
+    return list(zip(edges[::2], edges[1::2]))
+
+
+class SimulatedPerson:
+    """A scenario's person placed in the home.
+
+    ``joints`` ``(T, 15, 3)``: noise-free world joints (what decides visibility, and what rviz
+    shows); ``sequence``: what a Kinect reports of them, in the world frame (the tracker's
+    errors, invalid joints as invalid), with the torso frame oriented like the body's, for
+    :class:`FakeTracker`; ``labels``, ``times``, ``events`` (time, name) and ``boxes`` (the
+    furniture the scenario uses: seat, desk, sofa) placed in the home. Built by
+    :meth:`from_scenario`.
+    """
+
+    def __init__(self, name: str, joints, observed, observed_valid, times, labels, events,
+                 boxes, rate_hz: float = 30.0, refilled_frames: int = 0,
+                 noise_free_frames: int = 0):
+        self.name = name
+        self.joints = np.asarray(joints, dtype=float)
+        self.times = np.asarray(times, dtype=float)
+        self.labels = np.asarray(labels, dtype=object)
+        self.events = sorted((float(t), str(e)) for t, e in events)
+        self.boxes = list(boxes)
+        self.rate_hz = float(rate_hz)
+        self.refilled_frames = int(refilled_frames)
+        self.noise_free_frames = int(noise_free_frames)
+        if self.joints.ndim != 3 or self.joints.shape[1:] != (OPENNI15.n_joints, 3):
+            raise ValueError(f"the person needs (T, 15, 3) OpenNI joints, not {self.joints.shape}")
+        if len(self.times) != len(self.joints) or len(self.labels) != len(self.joints) or not len(self.times):
+            raise ValueError("joints, times and labels need one entry per frame")
+        valid = np.asarray(observed_valid, dtype=bool) & np.isfinite(observed).all(axis=-1)
+        positions = np.where(valid[..., None], observed, 0.0)
+        torso = positions[:, OPENNI15.torso_index:OPENNI15.torso_index + 1]
+        rel = positions - torso
+        local = np.einsum("tjk,tkl->tjl", rel, body_rotations(self.joints))
+        torso_ok = valid[:, OPENNI15.torso_index:OPENNI15.torso_index + 1, None]
+        self.sequence = Sequence(positions=positions,
+                                 positions_torso=np.where(valid[..., None] & torso_ok, local, 0.0),
+                                 valid=valid, times=self.times - self.times[0],
+                                 labels=self.labels, subject="home_sim", activity=name,
+                                 frame_id="world", rate_hz=self.rate_hz, source="home_sim")
+
+    @property
+    def duration(self) -> float:
+        """Seconds until the last frame."""
+        return float(self.times[-1] - self.times[0])
+
+    def frame_at(self, t: float) -> int:
+        """The frame shown ``t`` s into the scenario (the first before it, the last after it)."""
+        i = int(np.searchsorted(self.times - self.times[0], t + 1e-9, side="right")) - 1
+        return min(max(i, 0), len(self.times) - 1)
+
+    @classmethod
+    def from_scenario(cls, path, placement: Placement = Placement(), seed: Optional[int] = None,
+                      kinect: "KinectSpec" = None) -> "SimulatedPerson":
+        """Run the scenario script ``path`` and place its person with ``placement``."""
+        from ..synthesis import scenarios
+        from ..synthesis.calibration import sensor_model
+        from ..synthesis.sensor import SensorModel
+        script = scenarios.load_script(path)
+        if script.get("joint_model", "openni15") != "openni15":
+            raise scenarios.ScenarioError(f"{path}: the home simulator replays openni15 scenarios")
+        noise = script.get("noise", "calibrated")
+        # the sensor model scenarios.run would choose, made here so the re-observation uses it too
+        model = (SensorModel.from_dict({**sensor_model("calibrated").as_dict(), **noise})
+                 if isinstance(noise, dict) else sensor_model(noise))
+        result = scenarios.run(script, seed, where=str(path), noise_model=model)
+        run_seed = int(script.get("seed", 0) if seed is None else seed)
+        return cls.from_result(result, placement, model, run_seed, kinect)
+
+    @classmethod
+    def from_result(cls, result, placement: Placement, model, seed: int = 0,
+                    kinect: "KinectSpec" = None) -> "SimulatedPerson":
+        """From a ``ScenarioResult``; ``model`` is the sensor model its sequence was made with."""
+        from ..synthesis.sensor import SensorPose, observe
+        motion, pose, seq = result.motion, result.sensor_pose, result.sequence
+        truth = motion.joints("openni15")
+        n = len(motion)
+        observed = np.zeros_like(truth)
+        valid = np.zeros(truth.shape[:2], dtype=bool)
+        frames = np.clip(np.round(np.asarray(seq.times) * motion.rate_hz).astype(int), 0, n - 1)
+        observed[frames] = pose.sensor_to_world(seq.positions)
+        valid[frames] = seq.valid
+        # Frames the scenario's Kinect lost only because the person left its view: observe them
+        # again from the same place, turned towards the person (the synthesiser's own model).
+        native = KinectSpec(KINECT_FOV_H_DEG, KINECT_FOV_V_DEG, model.depth_range[0],
+                            model.depth_range[1], 0.0)
+        own_view = SensorView.from_sensor_pose(pose)
+        torso = OPENNI15.torso_index
+        out_of_view = np.array([not native.sees(truth[i], own_view) for i in range(n)])
+        refill = out_of_view & ~valid[:, torso]
+        rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(7919,)))
+        refilled = noise_free = 0
+        for start, stop in _runs(refill):
+            aim = truth[start:stop, torso].mean(axis=0) - pose.origin
+            tilt = float(np.clip(np.degrees(np.arctan2(aim[2], np.hypot(aim[0], aim[1]))), -27, 27))
+            turned = SensorPose(pose.x, pose.y, pose.height, float(np.arctan2(aim[1], aim[0])), tilt)
+            obs = observe(truth[start:stop], motion.times[start:stop], "openni15", turned,
+                          model.with_(dropout_mode="invalid"), rng, motion.boxes, motion.rate_hz)
+            world = turned.sensor_to_world(obs.positions)
+            view = SensorView.from_sensor_pose(turned)
+            for k in range(stop - start):
+                i = start + k
+                if obs.valid[k, torso]:
+                    observed[i], valid[i] = world[k], obs.valid[k]
+                    refilled += 1
+                elif not native.sees(truth[i], view):
+                    observed[i], valid[i] = truth[i], True    # too close even for that view
+                    noise_free += 1
+        return cls(result.name, placement.apply(truth), placement.apply(observed), valid,
+                   motion.times, motion.labels, motion.events,
+                   [b.moved(placement.x, placement.y, placement.yaw) for b in motion.boxes],
+                   motion.rate_hz, refilled, noise_free)
+
+
+# -- the simulator ------------------------------------------------------------------------
+@dataclass
+class HomeTick:
+    """What happened in one tick of :meth:`HomeSimulator.step`."""
+
+    time: float                       # the simulator's clock (s), as given to step
+    scenario_time: float              # s into the scenario (0 until it starts)
+    frame: int                        # the scenario frame shown
+    label: str                        # its ground-truth activity
+    started: bool                     # the scenario clock is running
+    finished: bool                    # the scenario has reached its last frame (held)
+    in_view: bool                     # the person is inside the Kinect's view now
+    tracked: bool                     # the simulated tracker is tracking (and broadcasting) them
+    transforms: List[TfTransform]     # openni_tracker's frames for this tick (empty unless tracked)
+    joints_world: np.ndarray          # the noise-free joints (15, 3)
+    torso_sensor: Optional[np.ndarray]  # the true torso in the sensor frame (None without a view)
+    events: List[str] = field(default_factory=list)   # scenario events passed in this tick
+
+
+class HomeSimulator:
+    """The person, the Kinect and the fake tracker, stepped by the node's clock.
+
+    ``start``: ``when_found`` holds the person at the scenario's first frame until the robot
+    first tracks them, then runs the scenario (so a demo always shows its whole script);
+    ``at_start`` runs it from the first step, whatever the robot does. After the last frame
+    the person stays as they are (the last frame is held). ``occluders``: home furniture
+    that hides the person (the scenario's own furniture is added). Tracker naming options
+    are :class:`FakeTracker`'s.
+    """
+
+    def __init__(self, person: SimulatedPerson, kinect: KinectSpec = KinectSpec(),
+                 start: str = "when_found", user_id: int = 1, occluders: SequenceType = (),
+                 rate_hz: float = 30.0, sensor_frame: str = DEFAULT_SENSOR_FRAME,
+                 sides: str = "as_published", joint_frames: Optional[Mapping[str, str]] = None,
+                 frame_prefix: str = ""):
+        if start not in START_MODES:
+            raise ValueError(f"~person/start must be one of {START_MODES}, not {start!r}")
+        self.person = person
+        self.kinect = kinect
+        self.start = start
+        self.user_id = int(user_id)
+        self.occluders = [b for b in list(occluders) + person.boxes if b.occluder]
+        self.tracker = FakeTracker([SimulatedUser(self.user_id, person.sequence, loop=False)],
+                                   rate_hz, sensor_frame, sides, joint_frames, frame_prefix)
+        self.first_time: Optional[float] = None
+        self.found_time: Optional[float] = None
+        self._in_view_since: Optional[float] = None
+        self._last_scenario_time = -math.inf
+
+    @property
+    def started(self) -> bool:
+        return self.start == "at_start" or self.found_time is not None
+
+    def scenario_time(self, now: float) -> float:
+        if self.first_time is None:
+            return 0.0
+        origin = self.first_time if self.start == "at_start" else self.found_time
+        return 0.0 if origin is None else max(0.0, now - origin)
+
+    def step(self, now: float, view: Optional[SensorView]) -> HomeTick:
+        """Advance to ``now`` (s, monotonic) with the Kinect at ``view`` (None: its pose is
+        unknown, so nothing is tracked)."""
+        if self.first_time is None:
+            self.first_time = now
+        t = self.scenario_time(now)
+        frame = self.person.frame_at(t)
+        joints = self.person.joints[frame]
+        in_view = view is not None and self.kinect.sees(joints, view, self.occluders)
+        if not in_view:
+            self._in_view_since = None
+        elif self._in_view_since is None:
+            self._in_view_since = now
+        tracked = in_view and now - self._in_view_since >= self.kinect.acquire_delay - 1e-9
+        if tracked and self.found_time is None:
+            self.found_time = now
+            t = self.scenario_time(now)
+            frame = self.person.frame_at(t)
+            joints = self.person.joints[frame]
+        transforms = []
+        if tracked:
+            self.tracker.set_sensor_pose(view.rotation, view.translation)
+            transforms = self.tracker.transforms(float(self.person.sequence.times[frame]))
+        passed = [name for te, name in self.person.events
+                  if self.started and self._last_scenario_time < te <= t]
+        if self.started:
+            self._last_scenario_time = t
+        return HomeTick(now, t, frame, str(self.person.labels[frame]), self.started,
+                        self.started and t >= self.person.duration, in_view, tracked, transforms,
+                        joints, None if view is None else view.to_sensor(joints[OPENNI15.torso_index]),
+                        passed)
+
+
+# -- the person's answers -----------------------------------------------------------------
+@dataclass(frozen=True)
+class AnswerScript:
+    """What the person answers: ``replies[k]`` to the (k+1)-th time the robot says
+    ``question`` (the last reply repeats; "" is silence), ``delay`` s after the robot has
+    finished speaking; spoken by espeak-ng with ``voice`` at ``speed`` words per minute.
+    ``input``: ``audio`` streams the WAV on the recogniser's audio topic like a microphone;
+    ``wav`` hands the file to its recognizer/decode_wav service."""
+
+    question: str = "Do you need help?"
+    replies: Tuple[str, ...] = ("yes",)
+    delay: float = 1.0
+    voice: str = "en-us"
+    speed: int = 150
+    input: str = "audio"
+
+    def __post_init__(self):
+        replies = (self.replies,) if isinstance(self.replies, str) else tuple(self.replies)
+        object.__setattr__(self, "replies", replies)
+        if not isinstance(self.question, str) or not _normalise(self.question):
+            raise ValueError(f"~answers/question must be a sentence, not {self.question!r}")
+        if not replies or not all(isinstance(r, str) for r in replies):
+            raise ValueError(f"~answers/replies must be a non-empty list of strings (\"\" = silence), "
+                             f"not {self.replies!r}")
+        check_number("answers/delay", self.delay, 0)
+        check_number("answers/speed", self.speed, 80, 450, integer=True)
+        if self.input not in ANSWER_INPUTS:
+            raise ValueError(f"~answers/input must be one of {ANSWER_INPUTS}, not {self.input!r}")
+
+    def reply(self, index: int) -> str:
+        return self.replies[min(index, len(self.replies) - 1)]
+
+
+class Conversation:
+    """Turns the robot's speech into the person's replies.
+
+    ``robot_said(text)`` comes from the say node's ``say/utterance`` (or the ``say`` topic;
+    the same question within ``dedupe_s`` s counts once), ``robot_speaking(flag)`` from
+    ``say/speaking``. A reply is due ``delay`` s after the robot stopped speaking following
+    the question; if no end of speech is reported within ``estimate(question) +
+    end_timeout`` s, the question is taken to have ended ``estimate(question)`` s after it
+    was heard. ``due(now)`` returns each reply once ("" replies are silence and are not
+    returned).
+    """
+
+    def __init__(self, script: AnswerScript, dedupe_s: float = 2.0, end_timeout: float = 3.0,
+                 estimate=None):
+        from ..speech.tts import estimate_speech_duration
+        self.script = script
+        self.dedupe_s = float(dedupe_s)
+        self.end_timeout = float(end_timeout)
+        self.estimate = float((estimate or estimate_speech_duration)(script.question))
+        self.questions = 0
+        self._question = _normalise(script.question)
+        self._heard_at: Optional[float] = None
+        self._ended_at: Optional[float] = None
+        self._pending: Optional[int] = None
+
+    def robot_said(self, text: str, now: float) -> bool:
+        """The robot said ``text``; True when it is the question (a new one)."""
+        if _normalise(text) != self._question:
+            return False
+        if self._heard_at is not None and now - self._heard_at < self.dedupe_s:
+            return False
+        self._heard_at, self._ended_at = now, None
+        self._pending = self.questions
+        self.questions += 1
+        return True
+
+    def robot_speaking(self, speaking: bool, now: float) -> None:
+        if not speaking and self._pending is not None and self._ended_at is None:
+            self._ended_at = now
+
+    def due(self, now: float) -> Optional[str]:
+        if self._pending is None:
+            return None
+        ended = self._ended_at
+        if ended is None and now - self._heard_at >= self.estimate + self.end_timeout:
+            ended = self._ended_at = self._heard_at + self.estimate
+        if ended is None or now < ended + self.script.delay:
+            return None
+        reply = self.script.reply(self._pending)
+        self._pending = None
+        return reply or None
+
+
+# -- configuration ------------------------------------------------------------------------
+def _sub(params: Mapping, key: str, allowed) -> dict:
+    value = params.get(key, {}) or {}
+    if not isinstance(value, Mapping):
+        raise ValueError(f"~{key} must be a mapping, not {value!r}")
+    unknown = sorted(set(value) - set(allowed))
+    if unknown:
+        raise ValueError(f"~{key} has unknown keys {unknown}; known: {sorted(allowed)}")
+    return dict(value)
+
+
+@dataclass(frozen=True)
+class PersonConfig:
+    scenario_file: str
+    placement: Placement = Placement()
+    seed: Optional[int] = None
+    start: str = "when_found"
+    user_id: int = 1
+
+
+@dataclass(frozen=True)
+class HomeSimConfig:
+    """``nodes/home_sim``'s parameters (config/home.yaml, section home_sim)."""
+
+    room: RoomBounds
+    furniture: tuple
+    person: PersonConfig
+    kinect: KinectSpec = KinectSpec()
+    answers: AnswerScript = AnswerScript()
+    world_frame: str = "odom"
+    map_frame: str = "map"
+    sensor_frame: str = DEFAULT_SENSOR_FRAME
+    rate: float = 30.0
+    state_rate: float = 10.0
+    marker_rate: float = 5.0
+    max_pose_age: float = 0.5
+    publish_map: bool = True
+    map_resolution: float = 0.05
+    output_dir: str = ""
+    sides: str = "as_published"
+
+    FLAT = ("world_frame", "map_frame", "sensor_frame", "rate", "state_rate", "marker_rate",
+            "max_pose_age", "publish_map", "map_resolution", "output_dir", "sides")
+
+    @classmethod
+    def from_params(cls, params: Mapping) -> "HomeSimConfig":
+        """From the ``~`` dict; unknown keys and bad values raise ValueError naming them."""
+        nested = ("room", "furniture", "person", "kinect", "answers")
+        unknown = sorted(set(params) - set(cls.FLAT) - set(nested))
+        if unknown:
+            raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(cls.FLAT + nested)}")
+        if "room" not in params:
+            raise ValueError("~room {x_min, x_max, y_min, y_max} is required")
+        room = RoomBounds.from_dict(_sub(params, "room", ("x_min", "x_max", "y_min", "y_max")))
+        p = _sub(params, "person", ("scenario_file", "placement", "seed", "start", "user_id"))
+        if not isinstance(p.get("scenario_file"), str) or not p.get("scenario_file"):
+            raise ValueError("~person/scenario_file is required (a config/scenarios/*.yaml script)")
+        place = _sub(p, "placement", ("x", "y", "yaw_deg"))
+        for key, value in place.items():
+            check_number(f"person/placement/{key}", value)
+        seed = p.get("seed", -1)
+        check_number("person/seed", seed, integer=True)
+        user_id = p.get("user_id", 1)
+        check_number("person/user_id", user_id, 1, integer=True)
+        person = PersonConfig(p["scenario_file"],
+                              Placement(float(place.get("x", 0.0)), float(place.get("y", 0.0)),
+                                        math.radians(float(place.get("yaw_deg", 0.0)))),
+                              None if seed < 0 else int(seed), p.get("start", "when_found"),
+                              int(user_id))
+        if person.start not in START_MODES:
+            raise ValueError(f"~person/start must be one of {START_MODES}, not {person.start!r}")
+        kinect = KinectSpec(**_sub(params, "kinect", KinectSpec.__dataclass_fields__))
+        answers = AnswerScript(**_sub(params, "answers", AnswerScript.__dataclass_fields__))
+        flat = {k: params[k] for k in cls.FLAT if k in params}
+        cfg = cls(room, tuple(furniture_from_dicts(params.get("furniture", []) or [])), person,
+                  kinect, answers, **flat)
+        for name in ("world_frame", "map_frame", "sensor_frame"):
+            if not isinstance(getattr(cfg, name), str) or not getattr(cfg, name):
+                raise ValueError(f"~{name} must be a frame name")
+        check_number("rate", cfg.rate, 0, 200, strict=True)
+        check_number("state_rate", cfg.state_rate, 0, strict=True)
+        check_number("marker_rate", cfg.marker_rate, 0, strict=True)
+        check_number("max_pose_age", cfg.max_pose_age, 0, strict=True)
+        check_number("map_resolution", cfg.map_resolution, 0.005, 1.0)
+        if not isinstance(cfg.publish_map, bool):
+            raise ValueError(f"~publish_map must be true or false, not {cfg.publish_map!r}")
+        if not isinstance(cfg.output_dir, str):
+            raise ValueError("~output_dir must be a path or \"\"")
+        if cfg.sides not in SIDES:
+            raise ValueError(f"~sides must be one of {SIDES}, not {cfg.sides!r}")
+        return cfg
+
+
+# -- the demo's bookkeeping ---------------------------------------------------------------
+@dataclass
+class DecisionRecord:
+    time: float            # when it was received
+    label: str
+    truth: str             # majority ground truth over its window ("" if unknown)
+    comparable: bool       # the truth is one of the model's classes
+    early: bool
+    confidence: float
+
+
+class RunReport:
+    """What the demo monitor saw, with the figures of its final summary.
+
+    Every ``on_*`` takes ``now`` (s, the ROS clock the stamps are on). Ground truth arrives
+    as changes (``on_ground_truth``); a decision is compared with the commonest true label
+    over its window [window_start, window_end]; decisions whose truth is not a class of the
+    model (transitions such as "standing up") are not comparable.
+    """
+
+    def __init__(self, question: str = "Do you need help?", fall_label: str = FALLING_DOWN):
+        self.question = _normalise(question)
+        self.fall_label = fall_label
+        self.start: Optional[float] = None
+        self.truth: List[Tuple[float, str]] = []
+        self.decisions: List[DecisionRecord] = []
+        self.events: List[Tuple[float, str]] = []
+        self.robot_said: List[Tuple[float, str]] = []
+        self.person_said: List[Tuple[float, str]] = []
+        self.heard: List[Tuple[float, str]] = []
+        self.alerts: List[Tuple[float, str, bool]] = []
+        self.goals: List[float] = []
+        self.tracked_times: List[float] = []
+        self.reaction_states: List[Tuple[float, str]] = []
+
+    def begin(self, now: float) -> None:
+        self.start = now
+
+    def on_ground_truth(self, label: str, now: float) -> None:
+        if not self.truth or self.truth[-1][1] != label:
+            self.truth.append((now, label))
+
+    def on_event(self, name: str, now: float) -> None:
+        self.events.append((now, name))
+
+    def on_tracked(self, now: float) -> None:
+        self.tracked_times.append(now)
+
+    def on_goal(self, now: float) -> None:
+        self.goals.append(now)
+
+    def on_robot_said(self, text: str, now: float) -> None:
+        self.robot_said.append((now, text))
+
+    def on_person_said(self, text: str, now: float) -> None:
+        self.person_said.append((now, text))
+
+    def on_heard(self, text: str, now: float) -> None:
+        self.heard.append((now, text))
+
+    def on_alert(self, incident_id: str, acknowledged: bool, now: float) -> None:
+        self.alerts.append((now, incident_id, acknowledged))
+
+    def on_reaction_state(self, state: str, now: float) -> None:
+        if not self.reaction_states or self.reaction_states[-1][1] != state:
+            self.reaction_states.append((now, state))
+
+    def truth_over(self, t0: float, t1: float) -> str:
+        """The ground-truth label that covered most of [t0, t1] ("" if none is known)."""
+        if not self.truth:
+            return ""
+        t1 = max(t1, t0)
+        cover: Dict[str, float] = {}
+        for k, (since, label) in enumerate(self.truth):
+            until = self.truth[k + 1][0] if k + 1 < len(self.truth) else math.inf
+            overlap = min(until, t1) - max(since, t0)
+            if overlap > 0 or (t0 == t1 and since <= t0 < until):
+                cover[label] = cover.get(label, 0.0) + max(overlap, 0.0)
+        return max(cover, key=cover.get) if cover else ""
+
+    def truth_at(self, t: float) -> str:
+        label = ""
+        for since, value in self.truth:
+            if since <= t:
+                label = value
+        return label
+
+    def on_decision(self, label: str, window_start: float, window_end: float, classes,
+                    early: bool, confidence: float, now: float) -> DecisionRecord:
+        truth = self.truth_over(window_start, window_end)
+        record = DecisionRecord(now, label, truth, truth in set(classes), bool(early),
+                                float(confidence))
+        self.decisions.append(record)
+        return record
+
+    def fall_onset(self) -> Optional[float]:
+        """The first fall: the scenario's fall_onset event, else the truth turning to a fall."""
+        for t, name in self.events:
+            if name == "fall_onset":
+                return t
+        for t, label in self.truth:
+            if label == self.fall_label:
+                return t
+        return None
+
+    def summary(self, journal_records: SequenceType[Mapping] = ()) -> Dict:
+        comparable = [d for d in self.decisions if d.comparable]
+        agree = sum(d.label == d.truth for d in comparable)
+        onset = self.fall_onset()
+        out = {
+            "goals": len(self.goals),
+            "first_goal_s": self._since_start(self.goals[0]) if self.goals else None,
+            "found_s": self._since_start(self.tracked_times[0]) if self.tracked_times else None,
+            "decisions": len(self.decisions), "comparable_decisions": len(comparable),
+            "agreeing_decisions": agree,
+            "agreement": agree / len(comparable) if comparable else None,
+            "fall_onset_s": self._since_start(onset) if onset is not None else None,
+            "fall_decision_latency_s": None, "question_latency_s": None,
+            "person_replies": [text for _, text in self.person_said],
+            "heard": [text for _, text in self.heard],
+            "alerts": len({i for _, i, ack in self.alerts if not ack}),
+            "incidents_journaled": sum(1 for r in journal_records if r.get("type") == "incident"
+                                       and (self.start is None or r.get("time", 0) >= self.start - 1)),
+        }
+        if onset is not None:
+            falls = [d.time for d in self.decisions if d.label == self.fall_label and d.time >= onset]
+            asked = [t for t, text in self.robot_said
+                     if t >= onset and _normalise(text) == self.question]
+            out["fall_decision_latency_s"] = falls[0] - onset if falls else None
+            out["question_latency_s"] = asked[0] - onset if asked else None
+        return out
+
+    def _since_start(self, t: float) -> float:
+        return t - (self.start if self.start is not None else 0.0)
+
+
+def judge(summary: Mapping, expect_alert: bool = True) -> List[str]:
+    """What went wrong in a run (empty: success): the person must be found and decisions
+    must flow; after a fall, "falling down" must be decided, the question asked, and an alert
+    raised and journaled (``expect_alert``) or not (the reply was "no")."""
+    problems = []
+    if summary.get("found_s") is None:
+        problems.append("the robot never found the person")
+    elif not summary.get("decisions"):
+        problems.append("classifica made no decision")
+    if summary.get("fall_onset_s") is not None:
+        if summary.get("fall_decision_latency_s") is None:
+            problems.append("the fall was not recognised")
+        if summary.get("question_latency_s") is None:
+            problems.append("the robot did not ask whether help was needed")
+        if expect_alert and not summary.get("alerts"):
+            problems.append("no alert was raised")
+        if expect_alert and not summary.get("incidents_journaled"):
+            problems.append("no incident was journaled")
+        if not expect_alert and summary.get("alerts"):
+            problems.append("an alert was raised although the person said no")
+    return problems
+
+
+def format_summary(summary: Mapping) -> List[str]:
+    """The final summary as lines of text."""
+    def sec(key):
+        value = summary.get(key)
+        return "-" if value is None else f"{value:.2f} s"
+
+    agreement = summary.get("agreement")
+    lines = [
+        f"exploration goals: {summary.get('goals', 0)} (first at {sec('first_goal_s')}); "
+        f"person found at {sec('found_s')}",
+        f"decisions: {summary.get('decisions', 0)}; against the ground truth "
+        + (f"{summary['agreeing_decisions']}/{summary['comparable_decisions']} agree "
+           f"({100 * agreement:.1f}%)" if agreement is not None else "none comparable"),
+    ]
+    if summary.get("fall_onset_s") is None:
+        lines.append("fall: none in this run")
+    else:
+        lines.append(f"fall: onset at {sec('fall_onset_s')}; 'falling down' decided after "
+                     f"{sec('fall_decision_latency_s')}; 'Do you need help?' after "
+                     f"{sec('question_latency_s')} from the onset")
+    lines.append(f"dialogue: the person said {summary.get('person_replies', [])}, the recogniser "
+                 f"heard {summary.get('heard', [])}")
+    lines.append(f"alerts raised: {summary.get('alerts', 0)}; incidents journaled: "
+                 f"{summary.get('incidents_journaled', 0)}")
+    return lines
+
+
+__all__ = ["KINECT_FOV_H_DEG", "KINECT_FOV_V_DEG", "KINECT_RANGE_M", "SensorView", "KinectSpec",
+           "segment_hits_box", "furniture_from_dicts", "occupancy_grid", "Placement",
+           "body_rotations", "SimulatedPerson", "HomeTick", "HomeSimulator", "AnswerScript",
+           "Conversation", "PersonConfig", "HomeSimConfig", "DecisionRecord", "RunReport",
+           "judge", "format_summary"]

@@ -1,0 +1,374 @@
+"""The simulated home (assisted_living.mock.home): the Kinect's view from the robot, the
+tracker frames only while the person is in view, the person's answers, the demo report."""
+import math
+import pathlib
+
+import numpy as np
+import pytest
+import yaml
+
+from assisted_living.mock import home
+from assisted_living.navigation import RoomBounds
+from assisted_living.skeleton import OPENNI15
+from assisted_living.synthesis.motion import Box
+from assisted_living.synthesis.sensor import SensorPose
+from assisted_living.tracking import quaternion_matrix
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+TORSO = OPENNI15.torso_index
+
+# A standing person in body coordinates (forward, left, up), feet on the floor.
+STANDING = {
+    "head": (0.0, 0.0, 1.65), "neck": (0.0, 0.0, 1.45), "torso": (0.0, 0.0, 1.17),
+    "left_shoulder": (0.0, 0.19, 1.42), "left_elbow": (0.0, 0.22, 1.14), "left_hand": (0.02, 0.23, 0.88),
+    "right_shoulder": (0.0, -0.19, 1.42), "right_elbow": (0.0, -0.22, 1.14),
+    "right_hand": (0.02, -0.23, 0.88), "left_hip": (0.0, 0.10, 0.95), "left_knee": (0.0, 0.10, 0.52),
+    "left_foot": (0.0, 0.10, 0.08), "right_hip": (0.0, -0.10, 0.95), "right_knee": (0.0, -0.10, 0.52),
+    "right_foot": (0.0, -0.10, 0.08),
+}
+
+
+def standing(x, y, facing):
+    """(15, 3) world joints of a person standing at (x, y) facing ``facing`` (rad)."""
+    body = np.array([STANDING[j] for j in OPENNI15.joint_names])
+    c, s = math.cos(facing), math.sin(facing)
+    out = body.copy()
+    out[:, 0] = c * body[:, 0] - s * body[:, 1] + x
+    out[:, 1] = s * body[:, 0] + c * body[:, 1] + y
+    return out
+
+
+def level_view(x=0.0, y=0.0, yaw=0.0, height=1.1, tilt=0.0):
+    return home.SensorView.from_sensor_pose(SensorPose(x, y, height, yaw, tilt))
+
+
+def make_person(n=90, x=3.0, y=0.0, noise=0.0, labels=None, events=(), boxes=(), seed=0):
+    """A person standing at (x, y) facing the origin for n frames (30 Hz); the 'observed'
+    joints are the true ones plus ``noise``."""
+    joints = np.repeat(standing(x, y, math.atan2(-y, -x))[None], n, axis=0)
+    rng = np.random.default_rng(seed)
+    observed = joints + rng.normal(0.0, noise, joints.shape) if noise else joints.copy()
+    valid = np.ones(joints.shape[:2], dtype=bool)
+    labels = labels if labels is not None else ["standing still"] * n
+    return home.SimulatedPerson("test", joints, observed, valid, np.arange(n) / 30.0, labels,
+                                events, boxes)
+
+
+# -- the Kinect's view --------------------------------------------------------------------
+def test_field_of_view_and_range():
+    kinect = home.KinectSpec()
+    assert (kinect.fov_h_deg, kinect.fov_v_deg, kinect.min_range, kinect.max_range) == (57.0, 43.0, 0.8, 4.5)
+
+    def at(depth, bearing_deg=0.0, elevation_deg=0.0):
+        return [depth, depth * math.tan(math.radians(bearing_deg)), depth * math.tan(math.radians(elevation_deg))]
+
+    inside = [at(2.0), at(0.8), at(4.5), at(2.0, 28.0), at(2.0, -28.0), at(2.0, 0, 21.0), at(2.0, 0, -21.0)]
+    outside = [at(0.79), at(4.51), at(2.0, 29.0), at(2.0, -29.0), at(2.0, 0, 22.0), at(2.0, 0, -22.0),
+               [-2.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+    assert kinect.in_view(inside).all()
+    assert not kinect.in_view(outside).any()
+
+
+def test_sees_needs_the_torso_and_a_third_of_the_joints():
+    kinect = home.KinectSpec()
+    person = standing(3.0, 0.0, math.pi)
+    assert kinect.sees(person, level_view())
+    assert not kinect.sees(person, level_view(yaw=math.pi))               # facing away
+    assert not kinect.sees(person, level_view(x=-2.0))                     # 5 m away
+    assert not kinect.sees(person, level_view(x=2.5))                      # 0.5 m away
+    assert not kinect.sees(person, level_view(yaw=math.radians(35)))       # torso outside the view
+    # only the head and shoulders in a steeply tilted view: the torso is out
+    assert not kinect.sees(person, level_view(x=1.8, height=1.6, tilt=20.0))
+
+
+def test_furniture_hides_the_person_only_between_them_and_the_kinect():
+    kinect = home.KinectSpec()
+    person = standing(3.0, 0.0, math.pi)
+    tall_box_between = Box("wardrobe", (1.5, 0.0), (0.6, 1.0), 0.0, 2.0)
+    low_box_between = Box("coffee table", (1.5, 0.0), (0.6, 1.0), 0.0, 0.45)
+    box_behind = Box("wardrobe", (4.0, 0.0), (0.6, 1.0), 0.0, 2.0)
+    assert not kinect.sees(person, level_view(), [tall_box_between])
+    assert kinect.sees(person, level_view(), [low_box_between])   # the line of sight passes above it
+    assert kinect.sees(person, level_view(), [box_behind])
+    assert home.segment_hits_box([0, 0, 1], [3, 0, 1], tall_box_between)
+    assert not home.segment_hits_box([0, 0, 1], [3, 0, 1], Box("b", (1.5, 1.0), (0.6, 1.0), 0.0, 2.0))
+    diagonal = Box("b", (1.5, 0.0), (2.0, 0.2), math.radians(45), 2.0)
+    assert home.segment_hits_box([0, 0, 1], [3, 0, 1], diagonal)
+    # the last `margin` of the line of sight is not checked (the seat under a sitting person)
+    seat_at_end = Box("seat", (3.0, 0.0), (0.4, 0.4), 0.0, 1.2)
+    assert not home.segment_hits_box([0, 0, 1], [3, 0, 1], seat_at_end, margin=0.25)
+    assert home.segment_hits_box([0, 0, 1], [3, 0, 1], seat_at_end, margin=0.0)
+
+
+def test_sensor_view_from_tf_matches_the_sensor_pose():
+    pose = SensorPose(1.0, -2.0, 1.1, math.radians(30.0), -6.0)
+    a = home.SensorView.from_sensor_pose(pose)
+    from assisted_living.tracking import matrix_quaternion
+    b = home.SensorView.from_transform(pose.origin, matrix_quaternion(pose.rotation()))
+    points = np.array([[3.0, 1.0, 0.5], [0.0, 0.0, 2.0]])
+    assert np.allclose(a.to_sensor(points), pose.world_to_sensor(points))
+    assert np.allclose(b.to_sensor(points), pose.world_to_sensor(points))
+    assert a.yaw == pytest.approx(math.radians(30.0))
+    with pytest.raises(ValueError):
+        home.SensorView.from_transform([0, 0, 0], [0, 0, 0, 2.0])
+    with pytest.raises(ValueError):
+        home.SensorView(np.diag([1.0, 1.0, -1.0]), [0, 0, 0])
+
+
+# -- the tracker's frames -------------------------------------------------------------------
+def test_frames_only_while_in_view_and_as_openni_tracker_names_them():
+    person = make_person(noise=0.01)
+    sim = home.HomeSimulator(person, home.KinectSpec(acquire_delay=0.0), start="at_start", user_id=3)
+    away, towards = level_view(yaw=math.pi), level_view()
+    for k in range(10):
+        tick = sim.step(k / 30, away)
+        assert not tick.in_view and not tick.tracked and tick.transforms == []
+    tick = sim.step(10 / 30, None)                       # no Kinect pose: nothing is seen
+    assert not tick.tracked and tick.transforms == [] and tick.torso_sensor is None
+    tick = sim.step(11 / 30, towards)
+    assert tick.tracked
+    frames = {t.child: t for t in tick.transforms}
+    assert set(frames) == {f"{j}_3" for j in OPENNI15.joint_names}
+    assert {t.parent for t in tick.transforms} == {"openni_depth_frame"}
+    expected = towards.to_sensor(person.sequence.positions[tick.frame])
+    for j, name in enumerate(OPENNI15.joint_names):
+        assert np.allclose(frames[f"{name}_3"].translation, expected[j], atol=1e-9)
+    # the torso frame turns with the body: x the person's right, y up, z their back
+    rot = quaternion_matrix(frames["torso_3"].rotation)
+    facing_sensor_axes = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    assert np.allclose(rot, facing_sensor_axes, atol=1e-9)
+    # turned away again: the frames stop at once
+    assert sim.step(12 / 30, away).transforms == []
+
+
+def test_moving_kinect_sees_the_person_where_they_are():
+    person = make_person(x=2.0, y=2.0)
+    sim = home.HomeSimulator(person, home.KinectSpec(acquire_delay=0.0), start="at_start")
+    view = level_view(x=0.5, y=0.5, yaw=math.radians(45))
+    tick = sim.step(0.0, view)
+    torso = {t.child: t for t in tick.transforms}["torso_1"].translation
+    assert torso[0] == pytest.approx(math.hypot(1.5, 1.5), abs=1e-9)
+    assert torso[1] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_acquire_delay_and_start_when_found():
+    events = [(0.5, "fall_onset")]
+    labels = ["walking"] * 30 + ["falling down"] * 60
+    person = make_person(labels=labels, events=events)
+    sim = home.HomeSimulator(person, home.KinectSpec(acquire_delay=0.5), start="when_found")
+    away, towards = level_view(yaw=math.pi), level_view()
+    for k in range(30):                                  # a second unseen: the scenario waits
+        tick = sim.step(k / 30, away)
+        assert not tick.started and tick.scenario_time == 0.0 and tick.frame == 0
+    seen = [sim.step(1.0 + k / 30, towards) for k in range(30)]
+    assert all(t.in_view for t in seen)
+    tracked = [t.tracked for t in seen]
+    first = tracked.index(True)
+    assert first == pytest.approx(15, abs=1) and all(tracked[first:])   # after 0.5 s in view
+    assert seen[first].started and seen[first].scenario_time == 0.0
+    passed = [e for t in seen for e in t.events]
+    assert passed == []                                  # 0.5 s not reached yet
+    later = [sim.step(2.0 + k / 30, towards) for k in range(30)]
+    assert [e for t in later for e in t.events] == ["fall_onset"]          # once
+    assert later[-1].label == "falling down"
+
+
+def test_at_start_runs_unseen_and_the_last_frame_is_held():
+    person = make_person(n=30, labels=["walking"] * 29 + ["lying"])
+    sim = home.HomeSimulator(person, start="at_start")
+    tick = sim.step(100.0, level_view(yaw=math.pi))
+    assert tick.started and not tick.finished and tick.frame == 0
+    tick = sim.step(105.0, level_view(yaw=math.pi))
+    assert tick.finished and tick.frame == 29 and tick.label == "lying"
+    assert not tick.tracked
+
+
+def test_invalid_joints_of_the_observation_are_not_sent():
+    person = make_person()
+    person.sequence.valid[:, OPENNI15.index("left_hand")] = False
+    person.sequence.positions[:, OPENNI15.index("left_hand")] = 0.0
+    sim = home.HomeSimulator(person, home.KinectSpec(acquire_delay=0.0), start="at_start")
+    names = {t.child for t in sim.step(0.0, level_view()).transforms}
+    assert "left_hand_1" not in names and "torso_1" in names
+
+
+def test_body_rotations_follow_the_person():
+    for facing in (0.0, 1.0, math.pi, -2.0):
+        rot = home.body_rotations(standing(0.0, 0.0, facing)[None])[0]
+        forward = np.array([math.cos(facing), math.sin(facing), 0.0])
+        assert np.allclose(rot @ [1, 0, 0], np.cross(forward, [0, 0, 1]), atol=1e-9)  # right
+        assert np.allclose(rot @ [0, 1, 0], [0, 0, 1], atol=1e-9)                     # up
+        assert np.allclose(rot @ [0, 0, 1], -forward, atol=1e-9)                      # back
+
+
+# -- the person from a scenario ---------------------------------------------------------------
+SCRIPT = {"name": "short", "seed": 3, "subject": {"seed": 904, "index": 0},
+          "sensor": {"x": 0.0, "y": 0.0, "height": 1.1, "yaw_deg": 0.0, "tilt_deg": 0.0},
+          "person": {"x": 3.0, "y": 0.0, "yaw_deg": 180.0},
+          "segments": [{"activity": "standing still", "duration": 2.0}]}
+
+
+def run_person(script, placement=home.Placement()):
+    from assisted_living.synthesis import scenarios
+    from assisted_living.synthesis.calibration import sensor_model
+    model = sensor_model("calibrated")
+    result = scenarios.run(script, noise_model=model)
+    return result, home.SimulatedPerson.from_result(result, placement, model, seed=1)
+
+
+def test_person_keeps_the_scenario_observation_and_is_placed():
+    result, person = run_person(SCRIPT, home.Placement(1.0, -1.0, math.pi / 2))
+    assert person.refilled_frames == 0 and person.noise_free_frames == 0
+    truth = result.motion.joints("openni15")
+    observed = result.sensor_pose.sensor_to_world(result.sequence.positions)
+    place = home.Placement(1.0, -1.0, math.pi / 2)
+    assert np.allclose(person.joints, place.apply(truth))
+    ok = result.sequence.valid
+    assert np.allclose(person.sequence.positions[ok], place.apply(observed)[ok])
+    # rotated by 90 degrees about the origin, then moved: (3, 0) -> (1, 2)
+    assert person.joints[0, TORSO, :2] == pytest.approx([1.0, 2.0], abs=0.3)
+    assert list(person.labels) == list(result.motion.labels)
+
+
+def test_frames_the_scenario_kinect_lost_out_of_its_view_are_observed_again():
+    script = dict(SCRIPT, sensor=dict(SCRIPT["sensor"], yaw_deg=60.0))    # looking 60 degrees away
+    result, person = run_person(script)
+    assert not result.sequence.valid[:, TORSO].any()       # the scenario's own Kinect never saw them
+    assert person.refilled_frames > 0.9 * len(person.times)
+    ok = person.sequence.valid[:, TORSO]
+    error = np.linalg.norm(person.sequence.positions[ok, TORSO] - person.joints[ok, TORSO], axis=-1)
+    assert 0.0 < np.median(error) < 0.1                    # tracker noise, not zero, not garbage
+
+
+def test_home_scenario_file_runs():
+    cfg = yaml.safe_load((REPO / "config" / "home.yaml").read_text())["home_sim"]
+    person = home.SimulatedPerson.from_scenario(REPO / cfg["person"]["scenario_file"])
+    assert person.duration > 20.0
+    assert any(name == "fall_onset" for _, name in person.events)
+
+
+# -- the answers ------------------------------------------------------------------------
+def test_reply_after_the_question_has_been_spoken():
+    talk = home.Conversation(home.AnswerScript(replies=["yes"], delay=1.0))
+    assert not talk.robot_said("Please do not run. Running is not allowed here.", 0.0)
+    assert talk.robot_said("Do you need help?", 10.0)
+    assert not talk.robot_said("do you need help", 10.1)       # the same utterance on two topics
+    talk.robot_speaking(True, 10.05)
+    assert talk.due(11.5) is None                              # still speaking
+    talk.robot_speaking(False, 11.6)
+    assert talk.due(12.5) is None                              # 0.9 s after the end
+    assert talk.due(12.6) == "yes"
+    assert talk.due(13.0) is None                              # once
+
+
+def test_replies_in_order_last_repeats_and_silence():
+    talk = home.Conversation(home.AnswerScript(replies=["no", ""], delay=0.5))
+    answers = []
+    for k in range(3):
+        t = 100.0 * k
+        assert talk.robot_said("Do you need help?", t)
+        talk.robot_speaking(False, t + 1.0)
+        answers.append(talk.due(t + 1.6))
+    assert answers == ["no", None, None]
+    assert talk.questions == 3
+
+
+def test_end_of_speech_estimated_when_say_reports_none():
+    talk = home.Conversation(home.AnswerScript(delay=1.0), end_timeout=3.0, estimate=lambda text: 2.0)
+    talk.robot_said("Do you need help?", 0.0)
+    assert talk.due(4.9) is None                               # waiting for say/speaking
+    assert talk.due(5.0) == "yes"                              # 0 + 2 (estimate) + 1, known at 2 + 3
+
+
+def test_answer_script_validation():
+    assert home.AnswerScript(replies="no").replies == ("no",)
+    for bad in ({"replies": []}, {"replies": [1]}, {"delay": -1}, {"input": "telepathy"},
+                {"question": "?!"}, {"speed": 5}):
+        with pytest.raises(ValueError):
+            home.AnswerScript(**bad)
+
+
+# -- configuration --------------------------------------------------------------------------
+def test_home_yaml_is_a_valid_configuration():
+    data = yaml.safe_load((REPO / "config" / "home.yaml").read_text())
+    cfg = home.HomeSimConfig.from_params(data["home_sim"])
+    assert cfg.room == RoomBounds(-1.5, 5.0, -2.5, 2.5)
+    assert cfg.kinect == home.KinectSpec(57.0, 43.0, 0.8, 4.5, cfg.kinect.acquire_delay)
+    assert cfg.answers.replies == ("yes",)
+    # the mock base and the exploration use the same room, and the robot starts inside it
+    assert data["mock_move_base"]["bounds"] == data["home_sim"]["room"]
+    assert data["simple_navigation_goals"]["bounds"] == data["home_sim"]["room"]
+    start = data["mock_move_base"]["initial_pose"]
+    assert cfg.room.contains(start["x"], start["y"])
+    # the robot starts facing away from the person: it has to explore to find them
+    person = home.SimulatedPerson.from_scenario(REPO / cfg.person.scenario_file, cfg.person.placement)
+    view = home.SensorView.from_sensor_pose(SensorPose(start["x"], start["y"], 1.1, start["yaw"], -6.0))
+    assert not cfg.kinect.sees(person.joints[0], view, cfg.furniture)
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"rate": 0}, "rate"), ({"colour": "red"}, "unknown"), ({"room": {"x_min": 1}}, "room"),
+    ({"person": {"scenario_file": ""}}, "scenario_file"),
+    ({"person": {"scenario_file": "x.yaml", "start": "later"}}, "start"),
+    ({"kinect": {"max_range": 0.5}}, "max_range"), ({"answers": {"delay": "soon"}}, "delay"),
+    ({"furniture": [{"center": [0, 0], "size": [1, -1], "height": 1}]}, "furniture"),
+    ({"sides": "both"}, "sides"),
+])
+def test_bad_parameters_are_named(change, message):
+    params = {"room": {"x_min": -1, "x_max": 1, "y_min": -1, "y_max": 1},
+              "person": {"scenario_file": "x.yaml"}}
+    params.update(change)
+    with pytest.raises(ValueError, match=message):
+        home.HomeSimConfig.from_params(params)
+
+
+def test_occupancy_grid_has_walls_and_furniture():
+    room = RoomBounds(0.0, 2.0, 0.0, 1.0)
+    cells, (x0, y0) = home.occupancy_grid(room, [Box("sofa", (1.5, 0.5), (0.4, 0.4), 0.0, 0.8)],
+                                          resolution=0.1, border=0.2)
+    assert (x0, y0) == (-0.2, -0.2) and cells.shape == (14, 24)
+
+    def cell(x, y):
+        return cells[int((y - y0) / 0.1), int((x - x0) / 0.1)]
+
+    assert cell(0.5, 0.5) == 0 and cell(1.5, 0.5) == 100 and cell(-0.15, 0.5) == 100
+    assert cell(1.0, 1.15) == 100
+
+
+# -- the demo's report ------------------------------------------------------------------------
+def test_report_compares_decisions_with_the_truth_over_their_windows():
+    report = home.RunReport()
+    report.begin(0.0)
+    for t, label in [(0.0, "walking"), (10.0, "standing still"), (20.0, "falling down")]:
+        report.on_ground_truth(label, t)
+    classes = ["walking", "standing still", "falling down"]
+    report.on_tracked(4.0)
+    report.on_goal(1.0)
+    report.on_decision("walking", 4.0, 9.0, classes, False, 0.9, 9.1)
+    report.on_decision("walking", 8.0, 13.0, classes, False, 0.6, 13.1)      # mostly standing
+    report.on_decision("sitting", 13.0, 18.0, classes + ["sitting"], False, 0.5, 18.1)
+    report.on_event("fall_onset", 20.0)
+    report.on_decision("falling down", 20.0, 21.2, classes, True, 0.8, 21.3)
+    report.on_robot_said("Do you need help?", 21.5)
+    report.on_person_said("yes", 24.0)
+    report.on_heard("yes", 24.8)
+    report.on_alert("i1", False, 25.0)
+    report.on_alert("i1", False, 26.0)
+    s = report.summary([{"type": "incident", "time": 25.0}, {"type": "question", "time": 21.5}])
+    assert (s["decisions"], s["comparable_decisions"], s["agreeing_decisions"]) == (4, 4, 2)
+    assert s["agreement"] == 0.5
+    assert s["found_s"] == 4.0 and s["goals"] == 1
+    assert s["fall_decision_latency_s"] == pytest.approx(1.3)
+    assert s["question_latency_s"] == pytest.approx(1.5)
+    assert s["alerts"] == 1 and s["incidents_journaled"] == 1
+    assert home.judge(s) == []
+    assert home.judge(s, expect_alert=False) == ["an alert was raised although the person said no"]
+    assert any("1.50 s" in line for line in home.format_summary(s))
+
+
+def test_judge_names_what_failed():
+    assert home.judge({"found_s": None}) == ["the robot never found the person"]
+    problems = home.judge({"found_s": 3.0, "decisions": 5, "fall_onset_s": 20.0})
+    assert problems == ["the fall was not recognised", "the robot did not ask whether help was needed",
+                        "no alert was raised", "no incident was journaled"]
+    assert home.judge({"found_s": 3.0, "decisions": 0}) == ["classifica made no decision"]
