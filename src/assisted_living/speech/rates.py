@@ -8,6 +8,7 @@ confidence threshold lets a wrong phrase through.
 """
 import os
 import tempfile
+import time
 from dataclasses import dataclass
 from typing import Dict, List, Sequence, Tuple
 
@@ -27,6 +28,7 @@ class Trial:
     heard: Tuple[str, ...]        # accepted texts
     decoded: Tuple[str, ...]      # best grammar texts, accepted or not
     confidences: Tuple[float, ...]
+    cpu_seconds: float = 0.0      # CPU time of decoding the WAV (reading, segmenting, decoding)
 
     @property
     def recognised(self) -> bool:
@@ -45,11 +47,13 @@ def run_trials(recognizer, phrases: Sequence[str], voices: Sequence[str] = RATE_
                 for speed in speeds:
                     name = f"{phrase.replace(' ', '_')}-{voice.replace('+', '_')}-{speed}.wav"
                     path = write_synthetic_wav(os.path.join(folder, name), phrase, voice=voice, speed=speed)
+                    cpu = time.process_time()
                     decodings = recognizer.decode_wav(path)
+                    cpu = time.process_time() - cpu
                     trials.append(Trial(phrase, voice, speed,
                                         tuple(d.text for d in decodings if d.accepted),
                                         tuple(d.text for d in decodings),
-                                        tuple(round(d.confidence, 4) for d in decodings)))
+                                        tuple(round(d.confidence, 4) for d in decodings), cpu))
                     if own:
                         os.unlink(path)
     finally:
@@ -123,4 +127,7 @@ def run(args) -> int:
     print(f"recogniser on espeak-ng WAVs (16 kHz, 0.3 s padding, -70 dBFS noise floor), "
           f"min_confidence {threshold:g}")
     print(format_table(trials, oov))
+    cpu = [t.cpu_seconds for t in list(trials) + list(oov)]
+    print(f"decoding CPU time per WAV (0.6-3 s of audio): mean {sum(cpu) / len(cpu) * 1000:.0f} ms, "
+          f"max {max(cpu) * 1000:.0f} ms")
     return 0
