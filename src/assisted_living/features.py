@@ -239,20 +239,14 @@ def _log_covariance(rel, layout: _Layout, eig_floor: float):
     mean = m[:, 0, :]
     for k in range(1, n - 1):
         mean = mean + m[:, k, :]
-    centred = m - (mean / (n - 1))[:, None, :]
-    cov = centred[:, 0, :, None] * centred[:, 0, None, :]
-    for k in range(1, n - 1):
-        cov = cov + centred[:, k, :, None] * centred[:, k, None, :]
-    cov = cov / (n - 2)
+    centred = np.ascontiguousarray(m - (mean / (n - 1))[:, None, :])
+    # One BLAS product per frame (the same call for any batch size): bit-identical.
+    cov = np.matmul(centred.transpose(0, 2, 1), centred) / (n - 2)
     eigval, eigvec = np.linalg.eigh(cov)
     log_eig = np.log(np.ascontiguousarray(np.maximum(eigval, eig_floor)))
     iu, ju = layout.triu
-    vi = eigvec[:, iu, :]
-    vj = eigvec[:, ju, :]
-    out = log_eig[:, 0, None] * (vi[:, :, 0] * vj[:, :, 0])
-    for k in range(1, n):
-        out = out + log_eig[:, k, None] * (vi[:, :, k] * vj[:, :, k])
-    return out
+    products = np.ascontiguousarray(eigvec[:, iu, :] * eigvec[:, ju, :])   # (N, P, J)
+    return np.matmul(products, log_eig[:, :, None])[:, :, 0]
 
 
 def _angles(rel, layout: _Layout, min_bone: float):
