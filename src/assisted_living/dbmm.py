@@ -33,7 +33,7 @@ serve twice: they fit the Platt sigmoids, and their calibrated (or raw) posterio
 initial weights, so a classifier that merely memorised its training frames (kNN predicting
 its own neighbours) earns no weight for it. Cost: ``cv + 1`` fits per base classifier.
 """
-from typing import Dict, Optional, Sequence as SequenceType, Tuple
+from typing import Dict, List, Optional, Sequence as SequenceType, Tuple
 
 import numpy as np
 from scipy.optimize import minimize
@@ -423,14 +423,24 @@ class _MemberEnsemble:
         X = self._check_x(X)
         return np.stack([m.predict_proba(X) for m in self.members_])
 
-    def base_predict_proba_row(self, x) -> np.ndarray:
-        """(n_base, C) posteriors of one feature row (F,): the online per-frame path."""
+    def base_predict_proba_row(self, x, members=None) -> np.ndarray:
+        """(n_base, C) posteriors of one feature row (F,): the online per-frame path.
+        ``members`` (indices into ``base_names_``) restricts it to some base classifiers."""
         if not hasattr(self, "members_"):
             raise RuntimeError(f"{type(self).__name__} is not fitted")
         row = np.asarray(x, dtype=float).reshape(1, -1)
         if row.shape[1] != self.n_features_in_:
             raise ValueError(f"expected {self.n_features_in_} features, got {row.shape[1]}")
-        return np.concatenate([m.predict_proba(row) for m in self.members_])
+        chosen = self.members_ if members is None else [self.members_[i] for i in members]
+        return np.concatenate([m.predict_proba(row) for m in chosen])
+
+    def member_indices(self, names) -> List[int]:
+        """Indices of the base classifiers ``names`` (e.g. ["NBC", "SVM"]) in ``base_names_``."""
+        unknown = [n for n in names if n not in self.base_names_]
+        if unknown or not names:
+            raise ValueError(f"base classifiers {list(names)} are not a non-empty subset of "
+                             f"the model's {list(self.base_names_)}")
+        return [self.base_names_.index(n) for n in names]
 
     def average_predict_proba(self, X) -> np.ndarray:
         """(N, C) simple average of the base posteriors: the AV baseline."""
@@ -529,12 +539,15 @@ class DBMMEnsemble(_MemberEnsemble):
         """(N, C) static mixture ``sum_i w_i P_i`` with the initial weights, eq. 2.21."""
         return np.tensordot(self.weights_, self.base_predict_proba(X), axes=1)
 
-    def make_filter(self, **overrides) -> "DBMMFilter":
+    def make_filter(self, members=None, **overrides) -> "DBMMFilter":
         """A new :class:`DBMMFilter` with ``weights_`` and this ensemble's memory, floor and
-        weight_mixing (``overrides`` replace any of them)."""
+        weight_mixing (``overrides`` replace any of them). ``members`` (indices into
+        ``base_names_``) keeps only those base classifiers, their initial weights
+        renormalised (the thesis's robot used NBC and SVM only, section 5.2)."""
         params = dict(memory=self.memory, floor=self.floor, weight_mixing=self.weight_mixing)
         params.update(overrides)
-        return DBMMFilter(self.weights_, **params)
+        weights = self.weights_ if members is None else self.weights_[list(members)]
+        return DBMMFilter(weights / weights.sum(), **params)
 
     def get_state(self) -> Tuple[dict, Dict[str, np.ndarray]]:
         """(JSON-able parameters, dict of plain numpy arrays) that fully define prediction.

@@ -249,6 +249,11 @@ class ActivityModel:
             os.chmod(directory / name, 0o644)
         return directory
 
+    @staticmethod
+    def default_directory() -> pathlib.Path:
+        """The shipped default model: ``models/default`` of this package."""
+        return pathlib.Path(__file__).resolve().parents[2] / "models" / "default"
+
     @classmethod
     def load(cls, directory, joint_model: Optional[str] = None) -> "ActivityModel":
         """Read a model directory; ``joint_model`` (e.g. ``"openni15"``) refuses others."""
@@ -321,14 +326,19 @@ class StreamingRecognizer:
     stamp going backwards or jumping by more than the decider's ``max_gap_s`` restarts
     the features and the DBMM recursion before the frame is used (the decider reports the
     discontinuity). ``flush()`` decides the open window (end of an offline sequence);
-    ``reset()`` forgets everything (a new person).
+    ``reset()`` forgets everything (a new person). ``base`` (e.g. ``["NBC", "SVM"]``)
+    uses only those base classifiers, as the thesis's robot did (section 5.2).
     """
 
-    def __init__(self, model: ActivityModel, **decision_overrides):
+    def __init__(self, model: ActivityModel, base: Optional[SequenceType[str]] = None,
+                 **decision_overrides):
         self.model = model
         self.classes = model.classes
         self._features = model.streaming_extractor()
-        self._filter = model.ensemble.make_filter()
+        self.joint_names = self._features.model.joint_names
+        self.base_names = tuple(base) if base else tuple(model.ensemble.base_names_)
+        self._members = model.ensemble.member_indices(self.base_names)
+        self._filter = model.ensemble.make_filter(members=self._members)
         self.decider = model.make_decider(**decision_overrides)
         self._normalizer = model.normalizer
         self._ensemble = model.ensemble
@@ -355,7 +365,7 @@ class StreamingRecognizer:
             self._filter.reset()
         feats = self._features.push(positions, valid, stamp)
         x = self._normalizer.transform(feats)
-        posterior = self._filter.update(self._ensemble.base_predict_proba_row(x))
+        posterior = self._filter.update(self._ensemble.base_predict_proba_row(x, self._members))
         self.last_events = self.decider.update(stamp, posterior)
         self._last_stamp = stamp
         self.posterior = posterior
