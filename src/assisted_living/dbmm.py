@@ -33,7 +33,7 @@ serve twice: they fit the Platt sigmoids, and their calibrated (or raw) posterio
 initial weights, so a classifier that merely memorised its training frames (kNN predicting
 its own neighbours) earns no weight for it. Cost: ``cv + 1`` fits per base classifier.
 """
-from typing import Dict, List, Optional, Sequence as SequenceType, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 from scipy.optimize import minimize

@@ -6,8 +6,6 @@ matrix separately, never across the boundary of two sequences, and fit nothing o
 ``MinMaxNormalizer`` (eq. 3.9) is fitted on the training features and then applied
 unchanged to test and online features.
 """
-from typing import Optional
-
 import numpy as np
 
 

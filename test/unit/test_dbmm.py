@@ -234,3 +234,15 @@ def test_filter_reset_and_bad_input():
         DBMMFilter([0.0, 0.0])
     zero_rows = f.update(np.zeros((2, 3)))                         # no information: uniform rows
     assert np.isfinite(zero_rows).all() and zero_rows.sum() == pytest.approx(1.0)
+
+
+def test_member_subset_for_the_online_robot(fitted, data):
+    """Section 5.2's robot ran NBC + SVM only: a subset of members and renormalised weights."""
+    ens = fitted[True]
+    idx = ens.member_indices(["NBC", "SVM"])
+    full = ens.base_predict_proba_row(data[0][0])
+    np.testing.assert_array_equal(ens.base_predict_proba_row(data[0][0], members=idx), full[idx])
+    f = ens.make_filter(members=idx)
+    np.testing.assert_allclose(f.initial_weights, ens.weights_[idx] / ens.weights_[idx].sum())
+    with pytest.raises(ValueError):
+        ens.member_indices(["ANN"])
