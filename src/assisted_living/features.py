@@ -3,7 +3,8 @@
 One feature vector per skeleton frame. ``FeatureExtractor.transform`` computes a whole
 sequence in one vectorised call; ``StreamingFeatureExtractor.push`` computes one frame at
 a time for the online node and gives bit-identical results (the same code runs on a
-batch of one frame, and every reduction is written as an explicit, order-fixed loop).
+batch of one frame; every reduction is an order-fixed loop or one BLAS/LAPACK call per
+frame, whose result does not depend on the batch around it; the tests check equality).
 
 Feature set ``"thesis"`` (the default), in column order, for J joints (torso joint t):
 
