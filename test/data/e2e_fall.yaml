@@ -1,0 +1,12 @@
+# End-to-end rostests (test/fall_*.test): stand, walk, fall, lie on the floor.
+name: e2e_fall
+description: stand, walk, fall forward, lie
+seed: 7
+subject: {seed: 905, index: 0}
+sensor: {x: 0.0, y: 0.0, height: 1.1, yaw_deg: 0.0, tilt_deg: -6.0}
+person: {x: 3.2, y: 0.3, yaw_deg: 180.0}
+noise: calibrated
+segments:
+  - {activity: standing still, duration: 4.0}
+  - {activity: walking, duration: 4.0, waypoints: [[2.8, -0.5], [3.1, 0.2]]}
+  - {activity: falling down, duration: 10.0, direction: forward}
