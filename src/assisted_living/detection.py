@@ -1,0 +1,45 @@
+"""Risk-detection figures of a fixed model over labelled streams (issue 4): recall of a
+risk class and the latency from its onset to the first decision of that class, with the
+streaming decision rule the online classifica node uses (evaluation.model_stream)."""
+from typing import Dict, List, Sequence as SequenceType
+
+import numpy as np
+
+from .evaluation import model_stream
+from .sequence_io import Sequence
+
+
+def episodes(labels, times, risk_class: str) -> List[tuple]:
+    """(onset time, end time) of each contiguous run of ``risk_class`` frames."""
+    is_risk = np.asarray([str(l) == risk_class for l in labels])
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], is_risk.astype(int), [0]])))
+    return [(float(times[a]), float(times[b - 1])) for a, b in zip(edges[::2], edges[1::2])]
+
+
+def detection_latencies(model, sequences: SequenceType[Sequence], risk_class: str,
+                        max_latency_s: float = 10.0) -> Dict[str, object]:
+    """For every episode of ``risk_class`` in ``sequences``: detected when a decision of
+    that class ends at or after the onset and within ``max_latency_s`` of it; the latency
+    is the decision's time (its ``window_end``, the frame that triggered it) minus the
+    onset. Decisions of the class before the onset are counted as ``early_false``."""
+    rows = []
+    for seq in sequences:
+        _, events = model_stream(model, seq)
+        decisions = [e for e in events if getattr(e, "label", None) == risk_class]
+        for onset, end in episodes(seq.labels, seq.times, risk_class):
+            after = [d for d in decisions if onset <= d.window_end <= onset + max_latency_s]
+            rows.append({
+                "sequence": seq.extra.get("scenario", seq.source), "subject": seq.subject,
+                "onset_s": onset - float(seq.times[0]),
+                "latency_s": (after[0].window_end - onset) if after else None,
+                "early_decision": bool(after[0].early) if after else None,
+                "early_false": sum(d.window_end < onset for d in decisions),
+            })
+    latencies = np.array([r["latency_s"] for r in rows if r["latency_s"] is not None])
+    return {
+        "risk_class": risk_class, "episodes": len(rows), "detected": int(len(latencies)),
+        "recall": float(len(latencies) / len(rows)) if rows else None,
+        "latency_median_s": float(np.median(latencies)) if len(latencies) else None,
+        "latency_max_s": float(latencies.max()) if len(latencies) else None,
+        "max_latency_s": max_latency_s, "rows": rows,
+    }
