@@ -9,10 +9,11 @@ home_sim:
     - {kind: bookshelf, center: [1.5, 2.3], size: [1.0, 0.35], height: 1.8}
     - {kind: dining table, center: [0.8, -1.7], size: [1.2, 0.8], height: 0.75, bottom: 0.7}
   person:
-    scenario_file: config/scenarios/daily_fall.yaml   # relative to the package; launch arg scenario
+    scenario_file: config/home_day.yaml   # a synthesiser scenario script, relative to the package; launch arg scenario
     placement: {x: 0.0, y: 0.0, yaw_deg: 0.0}   # the scenario's room frame in the map
     seed: -1                   # < 0: the script's seed
     start: when_found          # when_found: the person waits at the first frame until the robot finds them; at_start
+    lead_in_s: 6.0             # s of standing still before the script (the person notices the robot, asks it to follow)
     user_id: 1                 # openni_tracker user id
   kinect:
     fov_h_deg: 57.0
@@ -22,8 +23,15 @@ home_sim:
     acquire_delay: 0.3         # s in view before the tracker picks the person up (NiTE)
   answers:
     question: "Do you need help?"   # the robot's question the person answers
-    replies: ["yes"]           # to the 1st, 2nd, ... question (the last repeats); "" = silence
+    replies: ["yes"]           # to the 1st, 2nd, ... question after a fall (the last repeats); "" = silence
+    replies_when_fine: ["no"]  # to a question when the person did not fall (a false alarm)
     delay: 1.0                 # s after the robot stopped speaking
+    when_found: "follow me"    # said when the robot has found the person ("" = nothing), so it keeps them in view
+    when_found_delay: 1.0      # s after the tracker picked the person up
+    when_found_again_after: 4.0  # s lost before it is said again (reaction stops following after 5 s)
+    when_found_until: "OK, I will follow you."   # repeated while tracked until the robot says this
+    when_found_retry: 5.0      # s between repeats
+    when_found_retries: 2      # repeats at most
     voice: en-us               # espeak-ng
     speed: 150                 # words per minute
     input: audio               # audio: streamed on the recogniser's audio topic (a microphone); wav: recognizer/decode_wav

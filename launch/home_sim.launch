@@ -48,15 +48,10 @@
     <param name="journal_path" value="$(arg run_dir)/incidents.jsonl"/>
   </node>
 
-  <node pkg="assisted_living" type="say" name="say" output="$(arg output)">
-    <rosparam command="load" file="$(find assisted_living)/config/say.yaml"/>
-    <param name="backend" value="$(arg say_backend)"/>
-    <param name="output_dir" value="$(arg run_dir)/say"/>
-  </node>
-
-  <node pkg="assisted_living" type="recognizer" name="recognizer" output="$(arg output)">
-    <rosparam command="load" file="$(find assisted_living)/config/recognizer.yaml"/>
-  </node>
+  <include file="$(find assisted_living)/launch/speech.launch">
+    <arg name="say_backend" value="$(arg say_backend)"/>
+    <arg name="say_output_dir" value="$(arg run_dir)/say"/>
+  </include>
 
   <node if="$(arg monitor)" pkg="assisted_living" type="demo_monitor" name="demo_monitor" output="screen"/>
 

@@ -372,3 +372,73 @@ def test_judge_names_what_failed():
     assert problems == ["the fall was not recognised", "the robot did not ask whether help was needed",
                         "no alert was raised", "no incident was journaled"]
     assert home.judge({"found_s": 3.0, "decisions": 0}) == ["classifica made no decision"]
+
+
+def test_reply_depends_on_whether_the_person_fell():
+    talk = home.Conversation(home.AnswerScript(replies=["yes"], replies_when_fine=["no"], delay=0.0))
+    assert talk.robot_said("Do you need help?", 0.0, fallen=False)      # a false alarm
+    talk.robot_speaking(False, 1.0)
+    assert talk.due(1.0) == "no"
+    assert talk.robot_said("Do you need help?", 10.0, fallen=True)
+    talk.robot_speaking(False, 11.0)
+    assert talk.due(11.0) == "yes"
+
+
+def test_when_found_request_waits_for_silence_and_repeats_until_answered():
+    script = home.AnswerScript(when_found="follow me", when_found_delay=1.0, when_found_until="OK, I will follow you.",
+                               when_found_retry=5.0, when_found_retries=2, when_found_again_after=4.0)
+    talk = home.Conversation(script, quiet_s=0.8)
+    talk.person_tracked(True, 0.0)
+    talk.robot_speaking(True, 0.5)                     # the robot warns about something
+    assert talk.due(1.0) is None                       # the person does not talk over it
+    talk.robot_speaking(False, 3.0)
+    assert talk.due(3.5) is None
+    assert talk.due(3.9) == "follow me"
+    assert talk.due(8.8) is None and talk.due(8.9) == "follow me"       # unanswered: again
+    talk.robot_said("OK, I will follow you.", 9.5)
+    assert talk.due(20.0) is None                      # answered: no more
+    # lost briefly: nothing new; lost long enough: asked again when found
+    talk.person_tracked(False, 21.0)
+    talk.person_tracked(True, 22.0)
+    assert talk.due(30.0) is None
+    talk.person_tracked(False, 31.0)
+    talk.person_tracked(True, 36.0)
+    assert talk.due(36.9) is None and talk.due(37.0) == "follow me"
+
+
+def test_when_found_retries_are_bounded_and_stop_when_lost():
+    script = home.AnswerScript(when_found="follow me", when_found_delay=0.0, when_found_until="OK.",
+                               when_found_retry=1.0, when_found_retries=1)
+    talk = home.Conversation(script, quiet_s=0.0)
+    talk.person_tracked(True, 0.0)
+    said = [t for t in range(10) if talk.due(float(t)) == "follow me"]
+    assert said == [0, 1]                               # once, plus one repeat
+    talk2 = home.Conversation(script, quiet_s=0.0)
+    talk2.person_tracked(True, 0.0)
+    talk2.person_tracked(False, 0.5)                    # gone before the request was due
+    assert talk2.due(5.0) is None
+
+
+def test_lead_in_puts_standing_still_before_the_script():
+    person = home.SimulatedPerson.from_scenario(REPO / "test" / "home_sim_scenario.yaml", lead_in_s=2.0)
+    plain = home.SimulatedPerson.from_scenario(REPO / "test" / "home_sim_scenario.yaml")
+    assert set(person.labels[:60]) == {"standing still"}
+    assert person.duration == pytest.approx(plain.duration + 2.0, abs=0.1)
+    onset = [t for t, e in person.events if e == "fall_onset"]
+    assert onset and onset[0] == pytest.approx([t for t, e in plain.events if e == "fall_onset"][0] + 2.0, abs=0.1)
+    with pytest.raises(ValueError):
+        home.SimulatedPerson.from_scenario(REPO / "test" / "home_sim_scenario.yaml", lead_in_s=-1.0)
+
+
+def test_report_counts_false_alarms():
+    report = home.RunReport()
+    report.begin(0.0)
+    report.on_ground_truth("sitting down", 0.0)
+    report.on_decision("falling down", 0.0, 1.0, ["falling down", "sitting down"], True, 0.9, 1.0)
+    report.on_robot_said("Do you need help?", 1.2)
+    report.on_alert("wrong", False, 3.0)
+    report.on_tracked(0.5)
+    s = report.summary()
+    assert (s["false_fall_decisions"], s["questions_before_fall"], s["alerts_before_fall"]) == (1, 1, 1)
+    assert "an alert was raised although the person had not fallen" in home.judge(s)
+    assert any("false alarms: 1" in line for line in home.format_summary(s))

@@ -319,12 +319,21 @@ class SimulatedPerson:
 
     @classmethod
     def from_scenario(cls, path, placement: Placement = Placement(), seed: Optional[int] = None,
-                      kinect: "KinectSpec" = None) -> "SimulatedPerson":
-        """Run the scenario script ``path`` and place its person with ``placement``."""
+                      lead_in_s: float = 0.0) -> "SimulatedPerson":
+        """Run the scenario script ``path`` and place its person with ``placement``.
+
+        ``lead_in_s`` > 0 puts that many seconds of standing still before the script's
+        segments (the person stands where the script starts; the rest is the script's
+        segments, drawn afresh from the same seed)."""
         from ..synthesis import scenarios
         from ..synthesis.calibration import sensor_model
         from ..synthesis.sensor import SensorModel
+        from ..activities import STANDING_STILL
         script = scenarios.load_script(path)
+        check_number("person/lead_in_s", lead_in_s, 0)
+        if lead_in_s > 0:
+            script["segments"] = ([{"activity": STANDING_STILL, "duration": float(lead_in_s)}]
+                                  + list(script["segments"]))
         if script.get("joint_model", "openni15") != "openni15":
             raise scenarios.ScenarioError(f"{path}: the home simulator replays openni15 scenarios")
         noise = script.get("noise", "calibrated")
@@ -333,11 +342,10 @@ class SimulatedPerson:
                  if isinstance(noise, dict) else sensor_model(noise))
         result = scenarios.run(script, seed, where=str(path), noise_model=model)
         run_seed = int(script.get("seed", 0) if seed is None else seed)
-        return cls.from_result(result, placement, model, run_seed, kinect)
+        return cls.from_result(result, placement, model, run_seed)
 
     @classmethod
-    def from_result(cls, result, placement: Placement, model, seed: int = 0,
-                    kinect: "KinectSpec" = None) -> "SimulatedPerson":
+    def from_result(cls, result, placement: Placement, model, seed: int = 0) -> "SimulatedPerson":
         """From a ``ScenarioResult``; ``model`` is the sensor model its sequence was made with."""
         from ..synthesis.sensor import SensorPose, observe
         motion, pose, seq = result.motion, result.sensor_pose, result.sequence
@@ -475,77 +483,147 @@ class HomeSimulator:
 # -- the person's answers -----------------------------------------------------------------
 @dataclass(frozen=True)
 class AnswerScript:
-    """What the person answers: ``replies[k]`` to the (k+1)-th time the robot says
-    ``question`` (the last reply repeats; "" is silence), ``delay`` s after the robot has
-    finished speaking; spoken by espeak-ng with ``voice`` at ``speed`` words per minute.
-    ``input``: ``audio`` streams the WAV on the recogniser's audio topic like a microphone;
-    ``wav`` hands the file to its recognizer/decode_wav service."""
+    """What the person says: ``replies[k]`` to the (k+1)-th time the robot says ``question``
+    while the person is down after a fall (the last reply repeats; "" is silence), and
+    ``replies_when_fine`` the same way when it asks although they did not fall (a false
+    alarm), ``delay`` s after the robot has finished speaking; and ``when_found`` ("" nothing; e.g. "follow me") ``when_found_delay`` s after
+    the robot has found them, again whenever it finds them after losing them for
+    ``when_found_again_after`` s, and up to ``when_found_retries`` times more, every
+    ``when_found_retry`` s while they are tracked, until the robot says ``when_found_until``
+    (e.g. "OK, I will follow you."; "" = no repeats), as a person repeats a request nobody
+    answered. Spoken by espeak-ng with
+    ``voice`` at ``speed`` words per
+    minute. ``input``: ``audio`` streams the WAV on the recogniser's audio topic like a
+    microphone; ``wav`` hands the file to its recognizer/decode_wav service."""
 
     question: str = "Do you need help?"
     replies: Tuple[str, ...] = ("yes",)
+    replies_when_fine: Tuple[str, ...] = ("no",)
     delay: float = 1.0
+    when_found: str = ""
+    when_found_delay: float = 1.0
+    when_found_again_after: float = 6.0
+    when_found_until: str = ""
+    when_found_retry: float = 6.0
+    when_found_retries: int = 2
     voice: str = "en-us"
     speed: int = 150
     input: str = "audio"
 
     def __post_init__(self):
-        replies = (self.replies,) if isinstance(self.replies, str) else tuple(self.replies)
-        object.__setattr__(self, "replies", replies)
+        for name in ("replies", "replies_when_fine"):
+            value = getattr(self, name)
+            replies = (value,) if isinstance(value, str) else tuple(value)
+            if not replies or not all(isinstance(r, str) for r in replies):
+                raise ValueError(f"~answers/{name} must be a non-empty list of strings (\"\" = "
+                                 f"silence), not {value!r}")
+            object.__setattr__(self, name, replies)
         if not isinstance(self.question, str) or not _normalise(self.question):
             raise ValueError(f"~answers/question must be a sentence, not {self.question!r}")
-        if not replies or not all(isinstance(r, str) for r in replies):
-            raise ValueError(f"~answers/replies must be a non-empty list of strings (\"\" = silence), "
-                             f"not {self.replies!r}")
         check_number("answers/delay", self.delay, 0)
+        if not isinstance(self.when_found, str):
+            raise ValueError(f"~answers/when_found must be a phrase or \"\", not {self.when_found!r}")
+        check_number("answers/when_found_delay", self.when_found_delay, 0)
+        check_number("answers/when_found_again_after", self.when_found_again_after, 0)
+        if not isinstance(self.when_found_until, str):
+            raise ValueError(f"~answers/when_found_until must be a sentence or \"\", "
+                             f"not {self.when_found_until!r}")
+        check_number("answers/when_found_retry", self.when_found_retry, 0, strict=True)
+        check_number("answers/when_found_retries", self.when_found_retries, 0, integer=True)
         check_number("answers/speed", self.speed, 80, 450, integer=True)
         if self.input not in ANSWER_INPUTS:
             raise ValueError(f"~answers/input must be one of {ANSWER_INPUTS}, not {self.input!r}")
 
-    def reply(self, index: int) -> str:
-        return self.replies[min(index, len(self.replies) - 1)]
+    def reply(self, index: int, fallen: bool = True) -> str:
+        replies = self.replies if fallen else self.replies_when_fine
+        return replies[min(index, len(replies) - 1)]
 
 
 class Conversation:
-    """Turns the robot's speech into the person's replies.
+    """Turns what happens into the person's words.
 
     ``robot_said(text)`` comes from the say node's ``say/utterance`` (or the ``say`` topic;
     the same question within ``dedupe_s`` s counts once), ``robot_speaking(flag)`` from
-    ``say/speaking``. A reply is due ``delay`` s after the robot stopped speaking following
+    ``say/speaking``; ``fallen`` says whether the person is down after a fall when they hear
+    the question (which reply list answers it; each list counts its own questions). A reply
+    is due ``delay`` s after the robot stopped speaking following
     the question; if no end of speech is reported within ``estimate(question) +
     end_timeout`` s, the question is taken to have ended ``estimate(question)`` s after it
-    was heard. ``due(now)`` returns each reply once ("" replies are silence and are not
-    returned).
+    was heard. ``person_tracked(flag)`` (the simulated tracker's state, each tick) schedules
+    the ``when_found`` phrase, which waits until the robot has been silent for ``quiet_s``
+    s (a person does not talk over the robot, and the recogniser ignores audio while the
+    robot speaks). ``due(now)`` returns each phrase once ("" replies are silence and are not
+    returned); a reply goes before a pending ``when_found``.
     """
 
     def __init__(self, script: AnswerScript, dedupe_s: float = 2.0, end_timeout: float = 3.0,
-                 estimate=None):
+                 estimate=None, quiet_s: float = 0.8):
         from ..speech.tts import estimate_speech_duration
         self.script = script
         self.dedupe_s = float(dedupe_s)
         self.end_timeout = float(end_timeout)
         self.estimate = float((estimate or estimate_speech_duration)(script.question))
         self.questions = 0
+        self._asked = {True: 0, False: 0}
         self._question = _normalise(script.question)
         self._heard_at: Optional[float] = None
         self._ended_at: Optional[float] = None
         self._pending: Optional[int] = None
+        self._tracked = False
+        self._lost_at: Optional[float] = None     # None: never found yet
+        self._found_phrase_at: Optional[float] = None
+        self._found_repeats_left = 0
+        self.quiet_s = float(quiet_s)
+        self._robot_speaking = False
+        self._robot_quiet_since = -math.inf
 
-    def robot_said(self, text: str, now: float) -> bool:
+    def robot_said(self, text: str, now: float, fallen: bool = True) -> bool:
         """The robot said ``text``; True when it is the question (a new one)."""
+        if self.script.when_found_until and _normalise(text) == _normalise(self.script.when_found_until):
+            self._found_phrase_at = None       # the request was answered
+            return False
         if _normalise(text) != self._question:
             return False
         if self._heard_at is not None and now - self._heard_at < self.dedupe_s:
             return False
         self._heard_at, self._ended_at = now, None
-        self._pending = self.questions
+        self._pending = (self._asked[bool(fallen)], bool(fallen))
+        self._asked[bool(fallen)] += 1
         self.questions += 1
         return True
 
     def robot_speaking(self, speaking: bool, now: float) -> None:
         if not speaking and self._pending is not None and self._ended_at is None:
             self._ended_at = now
+        if not speaking and self._robot_speaking:
+            self._robot_quiet_since = now
+        self._robot_speaking = bool(speaking)
+
+    def person_tracked(self, tracked: bool, now: float) -> None:
+        if tracked and not self._tracked and self.script.when_found:
+            first = self._lost_at is None
+            if first or now - self._lost_at >= self.script.when_found_again_after:
+                self._found_phrase_at = now + self.script.when_found_delay
+                self._found_repeats_left = self.script.when_found_retries if self.script.when_found_until else 0
+        if not tracked and self._tracked:
+            self._lost_at = now
+            self._found_phrase_at = None
+        self._tracked = tracked
 
     def due(self, now: float) -> Optional[str]:
+        reply = self._due_reply(now)
+        if reply is not None or self._pending is not None:
+            return reply or None
+        quiet = not self._robot_speaking and now - self._robot_quiet_since >= self.quiet_s
+        if self._found_phrase_at is not None and now >= self._found_phrase_at and quiet:
+            retry = self._found_repeats_left > 0 and self._tracked
+            self._found_repeats_left -= 1
+            self._found_phrase_at = now + self.script.when_found_retry if retry else None
+            return self.script.when_found
+        return None
+
+    def _due_reply(self, now: float) -> Optional[str]:
+        """The reply ("" for silence) once due, else None."""
         if self._pending is None:
             return None
         ended = self._ended_at
@@ -553,9 +631,9 @@ class Conversation:
             ended = self._ended_at = self._heard_at + self.estimate
         if ended is None or now < ended + self.script.delay:
             return None
-        reply = self.script.reply(self._pending)
+        reply = self.script.reply(*self._pending)
         self._pending = None
-        return reply or None
+        return reply
 
 
 # -- configuration ------------------------------------------------------------------------
@@ -576,6 +654,7 @@ class PersonConfig:
     seed: Optional[int] = None
     start: str = "when_found"
     user_id: int = 1
+    lead_in_s: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -612,7 +691,8 @@ class HomeSimConfig:
         if "room" not in params:
             raise ValueError("~room {x_min, x_max, y_min, y_max} is required")
         room = RoomBounds.from_dict(_sub(params, "room", ("x_min", "x_max", "y_min", "y_max")))
-        p = _sub(params, "person", ("scenario_file", "placement", "seed", "start", "user_id"))
+        p = _sub(params, "person", ("scenario_file", "placement", "seed", "start", "user_id",
+                                    "lead_in_s"))
         if not isinstance(p.get("scenario_file"), str) or not p.get("scenario_file"):
             raise ValueError("~person/scenario_file is required (a config/scenarios/*.yaml script)")
         place = _sub(p, "placement", ("x", "y", "yaw_deg"))
@@ -626,7 +706,8 @@ class HomeSimConfig:
                               Placement(float(place.get("x", 0.0)), float(place.get("y", 0.0)),
                                         math.radians(float(place.get("yaw_deg", 0.0)))),
                               None if seed < 0 else int(seed), p.get("start", "when_found"),
-                              int(user_id))
+                              int(user_id), p.get("lead_in_s", 0.0))
+        check_number("person/lead_in_s", person.lead_in_s, 0)
         if person.start not in START_MODES:
             raise ValueError(f"~person/start must be one of {START_MODES}, not {person.start!r}")
         kinect = KinectSpec(**_sub(params, "kinect", KinectSpec.__dataclass_fields__))
@@ -772,6 +853,13 @@ class RunReport:
             "person_replies": [text for _, text in self.person_said],
             "heard": [text for _, text in self.heard],
             "alerts": len({i for _, i, ack in self.alerts if not ack}),
+            "alerts_before_fall": len({i for t, i, ack in self.alerts
+                                       if not ack and (onset is None or t < onset)}),
+            "false_fall_decisions": sum(1 for d in self.decisions if d.label == self.fall_label
+                                        and (onset is None or d.time < onset)),
+            "questions_before_fall": sum(1 for t, text in self.robot_said
+                                         if _normalise(text) == self.question
+                                         and (onset is None or t < onset)),
             "incidents_journaled": sum(1 for r in journal_records if r.get("type") == "incident"
                                        and (self.start is None or r.get("time", 0) >= self.start - 1)),
         }
@@ -801,12 +889,14 @@ def judge(summary: Mapping, expect_alert: bool = True) -> List[str]:
             problems.append("the fall was not recognised")
         if summary.get("question_latency_s") is None:
             problems.append("the robot did not ask whether help was needed")
-        if expect_alert and not summary.get("alerts"):
+        if expect_alert and not summary.get("alerts", 0) - summary.get("alerts_before_fall", 0):
             problems.append("no alert was raised")
         if expect_alert and not summary.get("incidents_journaled"):
             problems.append("no incident was journaled")
-        if not expect_alert and summary.get("alerts"):
+        if not expect_alert and summary.get("alerts", 0) - summary.get("alerts_before_fall", 0):
             problems.append("an alert was raised although the person said no")
+    if summary.get("alerts_before_fall"):
+        problems.append("an alert was raised although the person had not fallen")
     return problems
 
 
@@ -830,6 +920,8 @@ def format_summary(summary: Mapping) -> List[str]:
         lines.append(f"fall: onset at {sec('fall_onset_s')}; 'falling down' decided after "
                      f"{sec('fall_decision_latency_s')}; 'Do you need help?' after "
                      f"{sec('question_latency_s')} from the onset")
+    lines.append(f"false alarms: {summary.get('false_fall_decisions', 0)} 'falling down' decisions "
+                 f"and {summary.get('questions_before_fall', 0)} questions while the person had not fallen")
     lines.append(f"dialogue: the person said {summary.get('person_replies', [])}, the recogniser "
                  f"heard {summary.get('heard', [])}")
     lines.append(f"alerts raised: {summary.get('alerts', 0)}; incidents journaled: "
