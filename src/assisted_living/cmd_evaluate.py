@@ -137,7 +137,7 @@ def _cross_validation(args, methods, out_dir) -> int:
                        "rate_hz": sorted({float(s.rate_hz) for s in seqs})},
         "data_dir": str(datasets.data_root(args.data_dir)),
         "sequences": len(seqs), "frames": int(sum(len(s) for s in seqs)),
-        "library_versions": evaluation.library_versions(),
+        "library_versions": evaluation.library_versions(), "code": evaluation.code_version(),
     }
     per_group = {}
     tables = []
@@ -204,7 +204,8 @@ def _fixed_model(args, out_dir) -> int:
     results = evaluation.evaluate_model(model, seqs, mapping, progress=not args.quiet)
     results.update({"dataset": args.dataset, "model": str(args.model),
                     "data_dir": str(datasets.data_root(args.data_dir)),
-                    "library_versions": evaluation.library_versions()})
+                    "library_versions": evaluation.library_versions(),
+                    "code": evaluation.code_version()})
     metrics = results["methods"]["model"]
     if metrics.get("frames"):
         evaluation.plot_confusion(out_dir / "confusion_model.png", metrics["confusion"],

@@ -432,6 +432,26 @@ def library_versions() -> Dict[str, str]:
     return versions
 
 
+def code_version() -> Dict[str, object]:
+    """The feature version and, when run from a git checkout, the commit and whether the
+    recognition-core files differ from it (so a figure can be traced to its code)."""
+    import subprocess
+    from .features import FEATURE_VERSION
+    out: Dict[str, object] = {"feature_version": FEATURE_VERSION}
+    repo = pathlib.Path(__file__).resolve().parents[2]
+    try:
+        out["git_commit"] = subprocess.run(["git", "-C", str(repo), "rev-parse", "HEAD"], check=True,
+                                           capture_output=True, text=True, timeout=10).stdout.strip()
+        core = [f"src/assisted_living/{m}.py" for m in
+                ("features", "preprocessing", "dbmm", "decision", "datasets", "evaluation", "model")]
+        dirty = subprocess.run(["git", "-C", str(repo), "status", "--porcelain", "--"] + core,
+                               check=True, capture_output=True, text=True, timeout=10).stdout
+        out["uncommitted_changes"] = sorted(line[3:] for line in dirty.splitlines())
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return out
+
+
 def write_results(out_dir, results: Mapping[str, object]) -> pathlib.Path:
     """``out_dir/results.json`` (atomic, sorted keys, NaN written as null)."""
     path = pathlib.Path(out_dir) / "results.json"

@@ -30,7 +30,8 @@ def test_subcommands_are_registered(capsys):
 def test_evaluate_cross_validation_writes_results(project_dir, tmp_path, capsys):
     out = tmp_path / "eval"
     code = cli.main(["evaluate", "--dataset", "project", "--data-dir", str(project_dir),
-                     "--methods", "SVM,AV,DBMM", "--out", str(out), "--quiet", "--cache-dir", "none"])
+                     "--methods", "SVM,AV,DBMM", "--out", str(out), "--quiet", "--cache-dir", "none",
+                     "--jobs", "1"])
     assert code == 0
     results = json.loads((out / "results.json").read_text())
     assert results["dataset"] == "project" and results["protocol"] == "new-person"
