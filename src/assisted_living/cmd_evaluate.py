@@ -52,6 +52,8 @@ def add_arguments(parser):
     parser.add_argument("--cache-dir", default=None,
                         help="feature cache (default artifacts/cache/features; 'none' = off)")
     parser.add_argument("--model", help="evaluate this trained model directory unchanged")
+    parser.add_argument("--base", help="with --model: the base classifiers the DBMM uses, e.g. "
+                        "NBC,SVM as on the thesis robot (default: all of the model's)")
     parser.add_argument("--out", help="output folder (default artifacts/eval/<dataset>)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
@@ -201,7 +203,8 @@ def _fixed_model(args, out_dir) -> int:
         raise ValueError(f"model {args.model} uses 20 joints; CAD-60 has 15")
     seqs = load_sequences(args, joints=joints)
     mapping = evaluation.parse_label_map(args.map)
-    results = evaluation.evaluate_model(model, seqs, mapping, progress=not args.quiet)
+    base = [b.strip() for b in args.base.split(",") if b.strip()] if args.base else None
+    results = evaluation.evaluate_model(model, seqs, mapping, progress=not args.quiet, base=base)
     results.update({"dataset": args.dataset, "model": str(args.model),
                     "data_dir": str(datasets.data_root(args.data_dir)),
                     "library_versions": evaluation.library_versions(),

@@ -538,23 +538,27 @@ def _stream_breaks(times, max_gap_s) -> List[Tuple[int, int]]:
     return list(zip(bounds[:-1], bounds[1:]))
 
 
-def model_stream(model, seq: Sequence, decider=None):
+def model_stream(model, seq: Sequence, decider=None, base: Optional[SequenceType[str]] = None):
     """What the online recogniser would output over ``seq``: (posteriors (T, C), events).
 
-    Equal to pushing every frame through ``model.StreamingRecognizer`` (same features,
-    normaliser, filter and decision rule, restarted at the same stream breaks; a unit test
-    checks it), but with the features and base classifiers computed per block of frames,
-    which is much faster. The window left open at the end is decided (``flush``).
+    Equal to pushing every frame through ``model.StreamingRecognizer(model, base=base)``
+    (same features, normaliser, base classifiers, filter and decision rule, restarted at
+    the same stream breaks; a unit test checks it), but with the features and base
+    classifiers computed per block of frames, which is much faster. The window left open
+    at the end is decided (``flush``). ``base``: the base classifiers used (default all).
     """
     decider = decider or model.make_decider()
     decider.reset()
     extractor = model.extractor()
-    dbmm_filter = model.ensemble.make_filter()
+    members = model.ensemble.member_indices(base) if base else None
+    dbmm_filter = model.ensemble.make_filter(members=members)
     posteriors = np.empty((len(seq), len(model.classes)))
     for start, end in _stream_breaks(seq.times, decider.max_gap_s):
         feats = extractor.transform(seq.positions[start:end], seq.valid[start:end], seq.times[start:end])
-        base = model.ensemble.base_predict_proba(model.normalizer.transform(feats))
-        posteriors[start:end] = dbmm_filter.filter_sequence(base)
+        base_probas = model.ensemble.base_predict_proba(model.normalizer.transform(feats))
+        if members is not None:
+            base_probas = base_probas[members]
+        posteriors[start:end] = dbmm_filter.filter_sequence(base_probas)
     events = []
     for stamp, posterior in zip(seq.times, posteriors):
         events.extend(decider.update(stamp, posterior))
@@ -572,7 +576,7 @@ def _duration_s(seq: Sequence) -> float:
 
 
 def evaluate_model(model, sequences: SequenceType[Sequence], label_map: Mapping[str, str],
-                   progress: bool = True) -> Dict[str, object]:
+                   progress: bool = True, base: Optional[SequenceType[str]] = None) -> Dict[str, object]:
     """Run a trained ``model`` unchanged over ``sequences`` (issue 4, "Evaluating a fixed model").
 
     ``label_map`` maps dataset labels to model classes (empty: labels that are model
@@ -584,6 +588,8 @@ def evaluate_model(model, sequences: SequenceType[Sequence], label_map: Mapping[
     class ``false_alarms`` and ``false_alarms_per_hour`` over ``hours_scanned`` (all
     frames): a decision of the risk class at a frame whose true label is not that class.
     An early decision and the window decision after it in the same window count once.
+    ``base`` restricts the DBMM to some base classifiers, like the node's
+    ``base_classifiers`` parameter.
     """
     from tqdm import tqdm
     classes = list(model.classes)
@@ -602,7 +608,7 @@ def evaluate_model(model, sequences: SequenceType[Sequence], label_map: Mapping[
     per_sequence = []
     for seq in tqdm(sequences, desc="model", unit="seq", disable=not progress, leave=False):
         truth = np.array([lookup.get(mapping.get(str(l), ""), -1) for l in seq.labels])
-        posteriors, events = model_stream(model, seq, decider)
+        posteriors, events = model_stream(model, seq, decider, base=base)
         duration = _duration_s(seq)
         seconds += duration
         if not (truth >= 0).any():
@@ -667,7 +673,8 @@ def evaluate_model(model, sequences: SequenceType[Sequence], label_map: Mapping[
         "false_alarms_per_hour": {r: metrics["per_class"][r]["false_alarms_per_hour"] for r in risk},
         "feature_set": model.feature_set, "joint_model": model.joint_model,
         "parameters": {"features": model.feature_params, "decision": model.decision_params,
-                       "initial_weights": model.initial_weights.tolist()},
+                       "initial_weights": model.initial_weights.tolist(),
+                       "base_classifiers": list(base) if base else list(model.ensemble.base_names_)},
         "per_sequence": per_sequence, "folds": 0, "protocol": "fixed model",
     }
 

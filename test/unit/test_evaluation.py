@@ -125,6 +125,11 @@ def test_model_stream_equals_streaming_recognizer(risk_model):
     last = recognizer.flush()
     np.testing.assert_allclose(posteriors, np.array(streamed), atol=1e-12)
     assert [type(e).__name__ for e in events] == [type(e).__name__ for e in stream_events + [last]]
+    two, _ = evaluation.model_stream(risk_model, seq, base=["NBC", "SVM"])
+    recognizer = StreamingRecognizer(risk_model, base=["NBC", "SVM"])
+    pushed = [recognizer.push(p, v, t) for p, v, t in zip(seq.positions, seq.valid, seq.times)]
+    np.testing.assert_allclose(two, np.array(pushed), atol=1e-12)
+    assert not np.allclose(two, posteriors)
 
 
 def test_fixed_model_false_alarms_and_mapping(risk_model):
