@@ -2,7 +2,8 @@
   <!-- The whole robot in a simulated home, no hardware (docs/home-sim.md): the mock base and
        the navigation module explore the room; home_sim plays a scripted person and the Kinect
        (openni_tracker's tf frames while the person is in view); tf_listener, classifica,
-       reaction, say and the recogniser run unchanged. The room, the person and the answers
+       reaction, say and the recogniser run unchanged (core.launch and speech.launch, as
+       robot.launch starts them on the real robot). The room, the person and the answers
        are in config/home.yaml.
          roslaunch assisted_living home_sim.launch                  # headless
          roslaunch assisted_living home_sim.launch rviz:=true headless:=false
@@ -34,19 +35,11 @@
     <param name="output_dir" value="$(arg run_dir)/person"/>
   </node>
 
-  <node pkg="assisted_living" type="tf_listener" name="tf_listener" output="$(arg output)" required="true">
-    <rosparam command="load" file="$(find assisted_living)/config/tf_listener.yaml"/>
-  </node>
-
-  <node pkg="assisted_living" type="classifica" name="classifica" output="$(arg output)" required="true">
-    <rosparam command="load" file="$(find assisted_living)/config/classifica.yaml"/>
-    <param name="model_dir" value="$(arg model_dir)"/>
-  </node>
-
-  <node pkg="assisted_living" type="reaction" name="reaction" output="$(arg output)">
-    <rosparam command="load" file="$(find assisted_living)/config/reaction.yaml"/>
-    <param name="journal_path" value="$(arg run_dir)/incidents.jsonl"/>
-  </node>
+  <include file="$(find assisted_living)/launch/core.launch">
+    <arg name="model_dir" value="$(arg model_dir)"/>
+    <arg name="journal_path" value="$(arg run_dir)/incidents.jsonl"/>
+    <arg name="output" value="$(arg output)"/>
+  </include>
 
   <include file="$(find assisted_living)/launch/speech.launch">
     <arg name="say_backend" value="$(arg say_backend)"/>
