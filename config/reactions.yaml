@@ -26,11 +26,9 @@ activities:
   working on computer: {action: monitor}
   talking on the phone: {action: monitor}
   sitting down: {action: monitor}
-  other: {action: monitor}
 
 # Labels a model may have beyond the thesis's eight (a typo is an error unless listed here).
-# "other": the default model's class for the fall confounders (bending, kneeling, lying down ...).
-extra_labels: [other]
+extra_labels: []
 
 # A decision whose label the table does not list: `risk_action` when classifica marked it
 # is_risk, else `action` (monitor or ask_for_help).
