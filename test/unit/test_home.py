@@ -430,6 +430,34 @@ def test_lead_in_puts_standing_still_before_the_script():
         home.SimulatedPerson.from_scenario(REPO / "test" / "home_sim_scenario.yaml", lead_in_s=-1.0)
 
 
+@pytest.mark.parametrize("scenario", ["test/home_sim_scenario.yaml", "config/home_day.yaml"])
+def test_lead_in_keeps_the_scenarios_own_realisation(scenario):
+    # Regression: the lead-in used to be a segment prepended to the script, which drew every
+    # later segment and the sensor noise afresh; home_day's person then fell differently from
+    # the scenario's own sequence (its fall was decided "running" online, "falling down"
+    # offline). After the lead-in the person must be the scenario's own run, frame for frame.
+    from assisted_living.synthesis import scenarios
+    path = REPO / scenario
+    person = home.SimulatedPerson.from_scenario(path, lead_in_s=2.0)
+    own = scenarios.run_file(path)
+    lead = len(person.times) - len(own.motion)
+    assert lead == pytest.approx(2.0 * own.motion.rate_hz, abs=1)
+    np.testing.assert_allclose(person.joints[lead:], own.motion.joints("openni15"), atol=1e-9)
+    assert list(person.labels[lead:]) == list(own.motion.labels)
+    assert set(person.labels[:lead]) == {"standing still"}
+    # what the scenario's Kinect reported, carried into the world and back, is unchanged
+    frames = np.round(own.sequence.times * own.motion.rate_hz).astype(int) + lead
+    view = home.SensorView.from_sensor_pose(own.sensor_pose)
+    seen = own.sequence.valid & person.sequence.valid[frames]
+    assert seen.mean() > 0.9 and (person.sequence.valid[frames] == own.sequence.valid).mean() > 0.99
+    np.testing.assert_allclose(view.to_sensor(person.sequence.positions[frames])[seen],
+                               own.sequence.positions[seen], atol=1e-9)
+    # the lead-in ends where the script starts: no jump bigger than standing sway
+    assert np.abs(person.joints[lead] - person.joints[lead - 1]).max() < 0.01
+    assert [t - lead / own.motion.rate_hz for t, _ in person.events] == \
+        pytest.approx([t for t, _ in own.motion.events])
+
+
 def test_report_counts_false_alarms():
     report = home.RunReport()
     report.begin(0.0)

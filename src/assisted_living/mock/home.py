@@ -268,6 +268,75 @@ def _runs(mask) -> List[Tuple[int, int]]:
     return list(zip(edges[::2], edges[1::2]))
 
 
+@dataclass(frozen=True)
+class _Motion:
+    """The parts of a ``SyntheticMotion`` that :meth:`SimulatedPerson.from_result` reads."""
+
+    openni15: np.ndarray
+    times: np.ndarray
+    labels: np.ndarray
+    events: list
+    boxes: list
+    rate_hz: float
+
+    def joints(self, model: str) -> np.ndarray:
+        if model != "openni15":
+            raise ValueError(f"the home simulator replays openni15 motions, not {model}")
+        return self.openni15
+
+    def __len__(self) -> int:
+        return len(self.times)
+
+
+@dataclass(frozen=True)
+class _Observed:
+    times: np.ndarray
+    positions: np.ndarray
+    valid: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Joined:
+    name: str
+    motion: _Motion
+    sensor_pose: object
+    sequence: _Observed
+
+
+def _with_lead_in(standing, script):
+    """``script`` (a ``ScenarioResult``) after the standing-still run ``standing`` (the same
+    script's subject, start, Kinect and seed, with one standing-still segment), played
+    backwards. Both runs start from the builder's same first pose, so the reversed lead-in
+    ends where the script begins (a few mm apart, like one frame of standing sway), and the
+    script keeps its own random draws: prepending a segment to the script instead would
+    draw every later segment and all the sensor noise afresh, a different person from the
+    scenario's own sequence."""
+    a, b = standing.motion, script.motion
+    if standing.sensor_pose != script.sensor_pose or abs(a.rate_hz - b.rate_hz) > 1e-9:
+        raise ValueError("the lead-in and the script need the same Kinect and rate")
+    rate = float(b.rate_hz)
+    lead = len(a) - 1                       # the standing run's first frame is the script's first
+    joints = np.concatenate([a.joints("openni15")[1:][::-1], b.joints("openni15")])
+    labels = np.concatenate([np.asarray(a.labels, dtype=object)[1:][::-1],
+                             np.asarray(b.labels, dtype=object)])
+    times = np.arange(len(joints)) / rate
+    shift = lead / rate
+    events = [(float(t) + shift, e) for t, e in b.events]
+
+    def frames(seq):
+        return np.clip(np.round(np.asarray(seq.times) * rate).astype(int), 0, None)
+
+    fa, fb = frames(standing.sequence), frames(script.sequence)
+    keep = fa >= 1
+    index = np.concatenate([lead - fa[keep], fb + lead])
+    order = np.argsort(index, kind="stable")
+    positions = np.concatenate([standing.sequence.positions[keep], script.sequence.positions])[order]
+    valid = np.concatenate([standing.sequence.valid[keep], script.sequence.valid])[order]
+    observed = _Observed(index[order] / rate, positions, valid)
+    motion = _Motion(joints, times, labels, events, list(b.boxes), rate)
+    return _Joined(script.name, motion, script.sensor_pose, observed)
+
+
 class SimulatedPerson:
     """A scenario's person placed in the home.
 
@@ -322,18 +391,16 @@ class SimulatedPerson:
                       lead_in_s: float = 0.0) -> "SimulatedPerson":
         """Run the scenario script ``path`` and place its person with ``placement``.
 
-        ``lead_in_s`` > 0 puts that many seconds of standing still before the script's
-        segments (the person stands where the script starts; the rest is the script's
-        segments, drawn afresh from the same seed)."""
+        ``lead_in_s`` > 0 puts that many seconds of standing still before the script: the
+        script itself is run unchanged, so after the lead-in the person is exactly the
+        scenario's own realisation (``scenarios.run_file(path, seed)``, what offline
+        checks of the scenario see); see :func:`_with_lead_in`."""
         from ..synthesis import scenarios
         from ..synthesis.calibration import sensor_model
         from ..synthesis.sensor import SensorModel
         from ..activities import STANDING_STILL
         script = scenarios.load_script(path)
         check_number("person/lead_in_s", lead_in_s, 0)
-        if lead_in_s > 0:
-            script["segments"] = ([{"activity": STANDING_STILL, "duration": float(lead_in_s)}]
-                                  + list(script["segments"]))
         if script.get("joint_model", "openni15") != "openni15":
             raise scenarios.ScenarioError(f"{path}: the home simulator replays openni15 scenarios")
         noise = script.get("noise", "calibrated")
@@ -341,6 +408,10 @@ class SimulatedPerson:
         model = (SensorModel.from_dict({**sensor_model("calibrated").as_dict(), **noise})
                  if isinstance(noise, dict) else sensor_model(noise))
         result = scenarios.run(script, seed, where=str(path), noise_model=model)
+        if lead_in_s > 0:
+            standing = {**script, "segments": [{"activity": STANDING_STILL, "duration": float(lead_in_s)}]}
+            result = _with_lead_in(scenarios.run(standing, seed, where=str(path), noise_model=model),
+                                   result)
         run_seed = int(script.get("seed", 0) if seed is None else seed)
         return cls.from_result(result, placement, model, run_seed)
 
