@@ -32,6 +32,9 @@ def add_arguments(parser):
                         "12 activities, others every label); applied after --map")
     parser.add_argument("--map", help="'dataset label=class,...': rename labels (cross-"
                         "validation) or map them to the model's classes (--model)")
+    parser.add_argument("--max-splits", type=int,
+                        help="cross-subject-all: a seeded random sample of this many of the 252 "
+                             "splits per action set (default: all; ~6 s CPU per split)")
     parser.add_argument("--action-set", default="all", choices=MSR_SETS + ("all",),
                         help="msr_action3d: one action set or all three (default)")
     parser.add_argument("--msr-version", default="real_world", choices=("real_world", "screen"))
@@ -136,6 +139,7 @@ def _cross_validation(args, methods, out_dir) -> int:
                        "base_classifiers": "GaussianNB; linear SVC C=1 one-vs-one, Platt scaling; "
                                            "kNN k=20", "label_map": args.map or "",
                        "msr_version": args.msr_version if args.dataset == "msr_action3d" else None,
+                       "max_splits": args.max_splits,
                        "rate_hz": sorted({float(s.rate_hz) for s in seqs})},
         "data_dir": str(datasets.data_root(args.data_dir)),
         "sequences": len(seqs), "frames": int(sum(len(s) for s in seqs)),
@@ -147,7 +151,8 @@ def _cross_validation(args, methods, out_dir) -> int:
         cv = evaluation.cross_validate([seqs[i] for i in index], [feats[i] for i in index],
                                        protocol, methods=methods, calibrate=args.calibrate,
                                        memory=args.memory, classes=classes,
-                                       n_jobs=args.jobs, progress=not args.quiet)
+                                       n_jobs=args.jobs, progress=not args.quiet,
+                                       max_splits=args.max_splits)
         per_group[name] = {"classes": cv.classes, "methods": cv.methods, "folds": cv.folds,
                            "per_fold_accuracy": cv.per_fold}
         suffix = "" if len(groups) == 1 else f"_{name}"

@@ -181,8 +181,13 @@ def _subject_number(subject: str) -> int:
     return int(digits)
 
 
-def make_folds(sequences: SequenceType[Sequence], protocol: str) -> List[Fold]:
-    """Train/test sequence indices of each fold of ``protocol`` (see the module docstring)."""
+def make_folds(sequences: SequenceType[Sequence], protocol: str,
+               max_splits: Optional[int] = None, seed: int = 0) -> List[Fold]:
+    """Train/test sequence indices of each fold of ``protocol`` (see the module docstring).
+
+    ``max_splits`` (``cross-subject-all`` only): a seeded random sample of that many of the
+    splits, in their enumeration order, for an estimate when all 252 would take too long.
+    """
     if protocol not in PROTOCOLS:
         raise ValueError(f"unknown protocol {protocol!r}; known: {', '.join(PROTOCOLS)}")
     index = np.arange(len(sequences))
@@ -204,8 +209,14 @@ def make_folds(sequences: SequenceType[Sequence], protocol: str) -> List[Fold]:
             raise ValueError("cross-subject needs both odd and even subject numbers")
         return [Fold("odd-train/even-test", index[train], index[~train])]
     half = len(subjects) // 2
+    splits = list(itertools.combinations(subjects, half))
+    if max_splits is not None and max_splits < len(splits):
+        if max_splits < 1:
+            raise ValueError(f"max_splits must be >= 1, got {max_splits}")
+        keep = np.sort(np.random.default_rng(seed).choice(len(splits), size=max_splits, replace=False))
+        splits = [splits[i] for i in keep]
     folds = []
-    for chosen in itertools.combinations(subjects, half):
+    for chosen in splits:
         train = np.isin(numbers, chosen)
         folds.append(Fold("train " + ",".join(f"s{n:02d}" for n in chosen), index[train], index[~train]))
     return folds
@@ -328,7 +339,8 @@ def _label_indices(sequences, classes) -> List[np.ndarray]:
 def cross_validate(sequences: SequenceType[Sequence], features: SequenceType[np.ndarray],
                    protocol: str, methods: SequenceType[str] = METHODS, calibrate: bool = True,
                    memory: int = 5, classes: Optional[SequenceType[str]] = None,
-                   n_jobs: int = 1, progress: bool = True) -> CrossValidationResult:
+                   n_jobs: int = 1, progress: bool = True,
+                   max_splits: Optional[int] = None) -> CrossValidationResult:
     """Run ``protocol`` over ``sequences`` (frame labels ``seq.labels``) with their ``features``.
 
     Frames whose label is not in ``classes`` (default: every label present; classes absent
@@ -344,7 +356,7 @@ def cross_validate(sequences: SequenceType[Sequence], features: SequenceType[np.
     classes = sorted(present) if classes is None else [c for c in classes if c in present]
     labels = _label_indices(sequences, classes)
     seq_label = np.array([classes.index(s.activity) if s.activity in classes else -1 for s in sequences])
-    folds = make_folds(sequences, protocol)
+    folds = make_folds(sequences, protocol, max_splits=max_splits)
     # The calibration folds inside the training data split it like the protocol does:
     # by subject (new-person, cross-subject) or by recording (loso: a UTKinect file of ~10
     # segments), so the out-of-fold posteriors behind the Platt sigmoids and the initial

@@ -30,6 +30,9 @@ def test_protocol_folds():
     assert len(splits) == 252
     assert len({tuple(f.train) for f in splits}) == 252
     assert all(len(f.train) == len(f.test) == 10 for f in splits)
+    sample = evaluation.make_folds(seqs, "cross-subject-all", max_splits=20)
+    assert len(sample) == 20 and {f.name for f in sample} <= {f.name for f in splits}
+    assert [f.name for f in sample] == [f.name for f in evaluation.make_folds(seqs, "cross-subject-all", max_splits=20)]
     with pytest.raises(ValueError, match="unknown protocol"):
         evaluation.make_folds(seqs, "random")
     with pytest.raises(ValueError, match="at least two subjects"):
