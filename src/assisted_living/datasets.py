@@ -7,18 +7,28 @@ the order of :mod:`assisted_living.skeleton` (``kinect20`` or ``openni15``).
 ``joints=15`` maps 20-joint data to the 15 OpenNI joints through
 ``skeleton.KINECT20_TO_OPENNI15_INDEX`` so that 15-joint models run on it.
 
-Native axes and their conversion (checked on the data: the head has the largest vertical
-coordinate, and for a person facing the sensor the left shoulder lies on the sensor's right):
+Native axes and their conversion. Checked on the data: the head has the largest
+vertical coordinate; hands are nearer the sensor than the torso in clapping, typing and
+drinking (people face the sensor); and, once the joint names are anatomical, the arm the
+subjects use (their right: phone and drinking in CAD-60, throwing in UTKinect, the MSR
+protocol's one-arm actions) is the "right" one and the left shoulder lies on the sensor's
+right (smaller project y):
 
-* UTKinect (Kinect SDK v1 skeleton space, metres): x to the sensor's left, y up, z depth.
-  ``(x, y, z)_project = (z, x, y)_sdk``.
-* MSR-Action3D real-world (metres) and CAD-60 (OpenNI/NiTE real world, millimetres):
-  x to the sensor's right, y up, z depth. ``(x, y, z)_project = (z, -x, y)`` (and /1000
-  for CAD-60), the same conversion openni_tracker applies before publishing tf.
+* UTKinect (Kinect SDK v1 skeleton space, metres; anatomical names): x to the sensor's
+  left, y up, z depth. ``(x, y, z)_project = (z, x, y)_sdk``.
+* MSR-Action3D real-world (metres): x to the sensor's left, y up, z depth, so
+  ``(z, x, y)`` too; the joint order of the public loaders names the sides mirrored
+  (their "right" arm is the one every subject waves), so the names are swapped.
 * MSR-Action3D screen version: ``u v depth`` in a 320x240 depth image, depth in units of
   4 mm. It is back-projected with the pinhole model of :data:`MSR_SCREEN_INTRINSICS`
   (fitted to the real-world release, which was made from the same files), then converted
   as the real-world version.
+* CAD-60 (OpenNI/NiTE real world, millimetres): x to the sensor's right, y up, z depth:
+  ``(z, -x, y) / 1000``, the same conversion openni_tracker applies before publishing tf.
+  NiTE names the sides mirrored (its LEFT_HAND is the person's right hand, as in
+  openni_tracker's tf frames), so the names are swapped.
+
+The project convention is therefore: ``left_*`` joints are the person's anatomical left.
 
 Defects of the files (``../shared/datasets/README.md``) are handled here, each documented
 at its loader. A file that is corrupt, truncated or wrongly shaped raises
