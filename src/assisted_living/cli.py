@@ -14,7 +14,9 @@ SUBCOMMANDS = {
     "benchmark": ("assisted_living.cmd_benchmark", "time features, streaming DBMM, model load and training"),
     "reactions": ("assisted_living.reaction", "check a reaction table, list the incident journal"),
     "synthesize": ("assisted_living.cmd_synthesize", "synthetic skeleton datasets and scenario streams"),
+    "realism": ("assisted_living.cmd_realism", "compare synthetic and real skeletons; fit the synthesiser"),
     "speech-rates": ("assisted_living.speech.rates", "recognition rate per phrase on espeak-ng WAVs of the vocabulary"),
+    "detection": ("assisted_living.cmd_detection", "fall recall and latency of a model on held-out synthetic streams"),
 }
 
 

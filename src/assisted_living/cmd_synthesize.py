@@ -8,6 +8,8 @@ Scenario streams (config/scenarios/*.yaml, docs/synthesis.md):
   assisted-living synthesize scenario config/scenarios/daily_fall.yaml --out /tmp/fall.alseq
 The class names, including the fall confounders, and their default-model mapping:
   assisted-living synthesize classes
+Physical checks measured over a population (worst cases, a Markdown table):
+  assisted-living synthesize check --subjects 6
 """
 import json
 import pathlib
@@ -41,6 +43,9 @@ def add_arguments(parser):
     s.add_argument("--out", required=True, help="output .alseq file")
     s.add_argument("--seed", type=int, help="override the script's seed")
     sub.add_parser("classes", help="print the synthetic classes and the default-model mapping")
+    c = sub.add_parser("check", help="measure the physical checks over a population (Markdown)")
+    c.add_argument("--subjects", type=int, default=6)
+    c.add_argument("--seed", type=int, default=31)
 
 
 def _dataset(args) -> int:
@@ -112,5 +117,12 @@ def _classes(args) -> int:
     return 0
 
 
+def _check(args) -> int:
+    from .synthesis.checks import report
+    print(report(args.subjects, args.seed))
+    return 0
+
+
 def run(args) -> int:
-    return {"dataset": _dataset, "scenario": _scenario, "classes": _classes}[args.what](args)
+    return {"dataset": _dataset, "scenario": _scenario, "classes": _classes,
+            "check": _check}[args.what](args)

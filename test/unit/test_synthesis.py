@@ -9,7 +9,7 @@ from assisted_living.synthesis import (CONFOUNDER_ACTIVITIES, DEFAULT_MODEL_LABE
                                        synthesize_motion, synthesize_sequence)
 from assisted_living.synthesis.activities import FALL_DIRECTIONS, OTHER
 from assisted_living.synthesis.body import LM, centre_of_mass
-from assisted_living.synthesis.motion import support_height
+from assisted_living.synthesis.motion import FURNITURE_SLAB, support_height
 from assisted_living.synthesis.subjects import HEIGHT_RANGE
 from assisted_living.sequence_io import format_sequence
 
@@ -46,11 +46,23 @@ def test_bone_lengths_are_constant_without_noise(activity):
 def test_nothing_goes_through_the_floor_or_furniture(activity):
     for motion in _motions(activity):
         lm = motion.landmarks()
-        radii = motion.body.radii()
-        floor = np.stack([support_height(motion.boxes, lm[:, j, :2]) for j in range(lm.shape[1])], 1)
-        assert (lm[:, :, 2] - radii - floor).min() > -1e-6
+        bottom = lm[:, :, 2] - motion.body.radii()        # lowest point of each body part
+        assert bottom.min() > -1e-6                        # the floor
         feet = lm[:, [LM["left_ankle"], LM["right_ankle"], LM["left_foot"], LM["right_foot"]], 2]
         assert feet.min() > 0.0
+        for box in motion.boxes:                           # the solid top of seats and beds
+            if not box.support:
+                continue
+            inside = box.contains_xy(lm[:, :, :2])
+            top = support_height([box], lm[:, :, :2])      # bevelled top surface
+            depth = np.where(inside & (bottom > box.height - FURNITURE_SLAB), top - bottom, 0.0)
+            # the body's core never enters the furniture; a heel or a hand may brush
+            # through a cushion's front for a few frames
+            core = [LM[n] for n in ("pelvis", "spine", "torso", "neck", "head",
+                                    "left_hip", "right_hip", "left_shoulder", "right_shoulder")]
+            assert depth[:, core].max() < 1e-6, (activity, box.kind)
+            assert depth.max() < 0.15, (activity, box.kind, depth.max())
+            assert (depth > 1e-6).any(axis=1).sum() <= 5
 
 
 def test_feet_stay_above_the_floor_within_the_sensor_noise():
@@ -85,9 +97,11 @@ def test_hand_speed_and_centre_of_mass_are_physical(activity):
         limit = 6.0 if activity in (thesis.FALLING_DOWN, thesis.RUNNING, thesis.JUMPING) else 3.0
         assert com_speed.max() < limit, (activity, com_speed.max())
         # continuous: no frame moves the centre of mass much more than its neighbours do
-        # (a fall's impact may stop the body within a frame: up to ~12 g)
+        # (at 30 fps an impact stops the body within a frame: a fall's up to ~12 g, a
+        # landing from a jump or a running stride up to ~9 g)
         acc = np.linalg.norm(np.diff(com, n=2, axis=0), axis=1) / DT ** 2
-        assert acc.max() < (120.0 if activity == thesis.FALLING_DOWN else 60.0), (activity, acc.max())
+        impact = {thesis.FALLING_DOWN: 120.0, thesis.RUNNING: 90.0, thesis.JUMPING: 90.0}
+        assert acc.max() < impact.get(activity, 60.0), (activity, acc.max())
 
 
 @pytest.mark.parametrize("direction", FALL_DIRECTIONS)

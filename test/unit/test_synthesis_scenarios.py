@@ -88,6 +88,20 @@ def test_world_frame_motion_can_be_placed_in_a_room():
     np.testing.assert_allclose(b, expect, atol=1e-9)
 
 
+def test_a_moving_sensor_sees_the_same_person_from_each_pose():
+    motion, pose, _ = synthesize_motion(draw_subject(1, 2), thesis.STANDING_STILL, seed=2,
+                                        duration=2.0)
+    n = len(motion)
+    poses = [SensorPose(pose.x - 0.01 * k, pose.y, pose.height, pose.yaw, pose.tilt_deg)
+             for k in range(n)]
+    model = SensorModel.noiseless()
+    obs = observe(motion.joints(), motion.times, "openni15", poses, model, np.random.default_rng(0))
+    fixed = observe(motion.joints(), motion.times, "openni15", pose, model, np.random.default_rng(0))
+    # the robot backs away 1 cm a frame: the person moves away along the (tilted) axis
+    depth_gain = obs.positions[:, 2, 0] - fixed.positions[:, 2, 0]
+    np.testing.assert_allclose(depth_gain, 0.01 * np.arange(n) * pose.rotation()[0, 0], atol=1e-9)
+
+
 def _static_points(distance, n=3000):
     pts = np.zeros((n, 15, 3))
     pts[:, :, 0] = distance

@@ -18,7 +18,7 @@ import numpy as np
 
 from .. import activities as thesis
 from .body import DOF, LM, N_DOF, matvec3, tmatvec3
-from .motion import Box, MotionBuilder, smoothstep
+from .motion import EDGE_BEVEL, Box, MotionBuilder, smoothstep
 from .poses import (accelerating, add_deg, arm_ik, band_noise, bisect, flat_foot_ankle_deg,
                     keyframes, landmarks_rel, leg_ik_sagittal, lowest_support_gap,
                     ornstein_uhlenbeck, other, set_deg, smooth_noise, sway_offsets)
@@ -547,11 +547,10 @@ def sitting_down(b: MotionBuilder, duration: float, fast: bool = False,
     times = [0.0, 0.35 * t_motion, 0.75 * t_motion, t_motion]
     n = b.frames(t_motion)
     dofs = keyframes(times, [stand, mid1, mid2, seated], n, b.rate_hz, warp=smoothstep)
-    # the seat goes where the pelvis ends up, its front part under the pelvis
-    end = b.preview_root(dofs)[-1]
     yaw = b.yaw
-    back = np.array([np.cos(yaw), np.sin(yaw)])
-    centre = end[:2] - back * 0.08
+    forward = np.array([np.cos(yaw), np.sin(yaw)])
+    edge = _seat_edge(b, dofs, h_seat)
+    centre = edge - forward * 0.45 / 2
     seat = b.add_box(Box("seat", (float(centre[0]), float(centre[1])), (0.45, 0.48), yaw,
                          h_seat, support=True, occluder=True))
     b.emit(dofs)
@@ -559,6 +558,18 @@ def sitting_down(b: MotionBuilder, duration: float, fast: bool = False,
     remaining = b.frames(duration) - n
     if remaining > 0:
         _seated_idle(b, seated, remaining)
+
+
+def _seat_edge(b: MotionBuilder, dofs: np.ndarray, height: float) -> np.ndarray:
+    """Where the front edge of a seat of ``height`` must be for a sitting motion ``dofs``:
+    just in front of the pelvis when it comes down to the seat's level, so it lands on the
+    seat from above (never through its front)."""
+    path = b.preview_root(dofs)
+    level = height + max(0.10, 0.08 + b.body["hip_drop"])
+    low = np.flatnonzero(path[:, 2] <= level + 0.01)
+    k = int(low[0]) if len(low) else len(path) - 1
+    yaw = b.yaw
+    return path[k, :2] + np.array([np.cos(yaw), np.sin(yaw)]) * (0.06 + EDGE_BEVEL)
 
 
 def start_seated(b: MotionBuilder, seat_height: float = None):
@@ -1097,14 +1108,13 @@ def lying_down(b: MotionBuilder, duration: float, furniture: str = None):
                   both_ankle=flat_foot_ankle_deg(12, 70, 60), trunk_flex=28)
     n_sit = b.frames(t_sit)
     dofs = keyframes([0.0, 0.5 * t_sit, t_sit], [b.pose, mid, seated], n_sit, b.rate_hz, warp=smoothstep)
-    end = b.preview_root(dofs)[-1]
     yaw = b.yaw
     forward = np.array([np.cos(yaw), np.sin(yaw)])
     head_side = rng.choice([-1.0, 1.0])
     left = np.array([-forward[1], forward[0]])
     depth = 0.8 if furniture == "sofa" else 1.4
     length = 2.0
-    centre = end[:2] - forward * (depth / 2 - 0.15) + left * head_side * 0.1
+    centre = _seat_edge(b, dofs, height) - forward * depth / 2 + left * head_side * 0.1
     box = b.add_box(Box(furniture, (float(centre[0]), float(centre[1])), (depth, length), yaw,
                         float(height), support=True, occluder=True))
     b.emit(dofs)

@@ -7,6 +7,7 @@ literature priors are used: the sensor defaults of :class:`~.sensor.SensorModel`
 (Khoshelham and Oude Elberink 2012), :class:`~.poses.SwayParams` and Winter's proportions.
 """
 import json
+import os
 import pathlib
 from typing import Dict, Optional
 
@@ -34,18 +35,25 @@ def load_calibration(path=None) -> Optional[Dict]:
     return data
 
 
-def sensor_model(kind: str = "calibrated", calibration: Dict = None) -> SensorModel:
-    """The tracker error model: ``calibrated`` (fitted), ``prior`` (literature) or ``none``."""
+def sensor_model(kind: str = "calibrated", calibration: Dict = None,
+                 joint_model: str = "openni15") -> SensorModel:
+    """The tracker error model: ``calibrated`` (fitted), ``prior`` (literature) or ``none``.
+
+    The noise is fitted to NiTE (openni15); the Kinect SDK's (kinect20) is the same model
+    scaled by ``noise_scale[joint_model]`` of the calibration.
+    """
     if kind not in NOISE_KINDS:
         raise ValueError(f"noise must be one of {NOISE_KINDS}, not {kind!r}")
     if kind == "none":
         return SensorModel.noiseless()
     values = dict(ARTEFACTS)
+    scale = 1.0
     if kind == "calibrated":
         calibration = calibration if calibration is not None else load_calibration()
         if calibration:
             values.update(calibration.get("sensor", {}))
-    return SensorModel.from_dict(values)
+            scale = float(calibration.get("noise_scale", {}).get(joint_model, 1.0))
+    return SensorModel.from_dict(values).scaled(scale)
 
 
 def sway_params(kind: str = "calibrated", calibration: Dict = None) -> SwayParams:
@@ -73,4 +81,6 @@ def save_calibration(values: Dict, path=None) -> None:
     from ..sequence_io import atomic_write_text
     values = dict(values)
     values["version"] = 1
-    atomic_write_text(path or CALIBRATION_FILE, json.dumps(values, indent=2, sort_keys=True) + "\n")
+    path = path or CALIBRATION_FILE
+    atomic_write_text(path, json.dumps(values, indent=2, sort_keys=True) + "\n")
+    os.chmod(path, 0o644)   # a package data file, readable by everyone

@@ -129,12 +129,18 @@ def synthesize_motion(subject: Subject, activity: str, seed: int, duration: floa
 def motion_to_sequence(motion: SyntheticMotion, pose: SensorPose, model: SensorModel,
                        rng: np.random.Generator, subject: Subject = None, activity: str = None,
                        extra: Dict[str, str] = None) -> Sequence:
-    """What the robot's Kinect reports of ``motion``: a ``Sequence`` in the sensor frame."""
+    """What the robot's Kinect reports of ``motion``: a ``Sequence`` in the sensor frame.
+
+    ``pose``: one :class:`SensorPose` or one per frame (a moving robot; the metadata then
+    describe the first).
+    """
     obs = observe(motion.joints(), motion.times, motion.joint_model, pose, model, rng,
                   motion.boxes, motion.rate_hz)
-    meta = {"sensor_height_m": f"{pose.height:.3f}", "sensor_tilt_deg": f"{pose.tilt_deg:.2f}",
-            "sensor_x_m": f"{pose.x:.3f}", "sensor_y_m": f"{pose.y:.3f}",
-            "sensor_yaw_deg": f"{np.degrees(pose.yaw):.2f}"}
+    first = pose if isinstance(pose, SensorPose) else list(pose)[0]
+    meta = {"sensor_height_m": f"{first.height:.3f}", "sensor_tilt_deg": f"{first.tilt_deg:.2f}",
+            "sensor_x_m": f"{first.x:.3f}", "sensor_y_m": f"{first.y:.3f}",
+            "sensor_yaw_deg": f"{np.degrees(first.yaw):.2f}",
+            "sensor_moving": "no" if isinstance(pose, SensorPose) else "yes"}
     if motion.events:
         meta["events"] = ";".join(f"{name}@{t:.3f}" for t, name in motion.events)
     if subject is not None:
@@ -142,8 +148,13 @@ def motion_to_sequence(motion: SyntheticMotion, pose: SensorPose, model: SensorM
     meta.update({k: v for k, v in motion.meta.items() if k != "activity"})
     meta.update(extra or {})
     labels = motion.labels[obs.keep]
+    # Micrometres and microseconds: far below the Kinect's resolution, and it makes the
+    # written bytes independent of the last-bit rounding differences that numpy's kernels
+    # may show from one run (memory layout) to the next.
+    positions = np.round(obs.positions, 6)
+    times = np.round(obs.times, 6)
     return Sequence.from_sensor_positions(
-        obs.positions, valid=obs.valid, times=obs.times, labels=list(labels),
+        positions, valid=obs.valid, times=times, labels=list(labels),
         subject=subject.subject_id if subject is not None else motion.meta.get("subject", "synthetic"),
         activity=activity or motion.meta.get("activity", str(labels[0])),
         joint_model=motion.joint_model, frame_id="openni_depth_frame", rate_hz=motion.rate_hz,
@@ -158,7 +169,7 @@ def synthesize_sequence(subject: Subject, activity: str, seed: int, duration: fl
     motion, pose, _ = synthesize_motion(subject, activity, seed, duration, joint_model, view,
                                         take, "prior" if noise == "none" else noise, options)
     _, sensor_rng = streams(seed, subject, activity, take)
-    model = model or sensor_model(noise)
+    model = model or sensor_model(noise, joint_model=joint_model)
     return motion_to_sequence(motion, pose, model, sensor_rng, subject, activity,
                               {"synthesis_seed": str(seed), "take": str(take), "noise": noise})
 

@@ -70,6 +70,9 @@ class Box:
 
 
 EDGE_BEVEL = 0.10
+# Seats, sofas and beds are solid only near their top: there is room beneath them (feet
+# tucked under a bed's edge are not inside it).
+FURNITURE_SLAB = 0.25
 
 
 def smoothstep(x):
@@ -77,19 +80,23 @@ def smoothstep(x):
     return x * x * (3.0 - 2.0 * x)
 
 
-def support_height(boxes: SequenceType[Box], xy: np.ndarray) -> np.ndarray:
+def support_height(boxes: SequenceType[Box], xy: np.ndarray, eligible=None) -> np.ndarray:
     """Height of the support under each point ``xy`` (..., 2): the floor or a box top.
 
     Box tops are bevelled over ``EDGE_BEVEL`` m at their edges (a cushion's rounded edge), so
     a body part sliding onto a box from the side is lifted smoothly rather than in one frame.
+    ``eligible`` (n_boxes, ...) bool: which points each box may carry (see RootSolver).
     """
     out = np.zeros(np.shape(xy)[:-1])
-    for box in boxes:
+    for b, box in enumerate(boxes):
         if box.support:
             loc = box.local(xy)
             inside = np.minimum(box.size[0] / 2 - np.abs(loc[..., 0]),
                                 box.size[1] / 2 - np.abs(loc[..., 1]))
-            out = np.maximum(out, box.height * smoothstep(inside / EDGE_BEVEL))
+            top = box.height * smoothstep(inside / EDGE_BEVEL)
+            if eligible is not None:
+                top = np.where(eligible[b], top, 0.0)
+            out = np.maximum(out, top)
     return out
 
 
@@ -116,10 +123,30 @@ class RootSolver:
         self._prev_com: Optional[np.ndarray] = None
         self._com_vz: Optional[float] = None
         self._flight_used = False
+        self._on_box: Optional[np.ndarray] = None
         self._air: Optional[Tuple[float, float, float, np.ndarray]] = None  # z0, vz, tau, v_xy
 
+    def _eligible(self) -> Optional[np.ndarray]:
+        """(n_boxes, L): a box carries a landmark only if it was above the box's top at the
+        previous frame (or already on it); a body part that reaches a box from the side,
+        lower than its top, passes under or beside it instead of being lifted onto it."""
+        if not self.boxes:
+            return None
+        if self._prev_rel is None or self._z is None:
+            return np.ones((len(self.boxes), len(self._radii)), dtype=bool)
+        z_prev = self._z + self._prev_rel[:, 2]
+        above = np.stack([z_prev >= box.height + self._radii - 0.02 for box in self.boxes])
+        if self._on_box is not None and self._on_box.shape[0] == len(self.boxes):
+            above |= self._on_box
+        elif self._on_box is not None:
+            above[:self._on_box.shape[0]] |= self._on_box
+        return above
+
+    def _floor(self, rel: np.ndarray, xy: np.ndarray) -> np.ndarray:
+        return support_height(self.boxes, xy + rel[:, :2], self._eligible())
+
     def _grounded_z(self, rel: np.ndarray, xy: np.ndarray) -> float:
-        floor = support_height(self.boxes, xy + rel[:, :2])
+        floor = self._floor(rel, xy)
         return float(np.max(floor + self._radii - rel[:, 2]))
 
     def _carry_velocity(self) -> np.ndarray:
@@ -167,7 +194,7 @@ class RootSolver:
                 else:
                     self._air = None
                     z = z_ground
-                    floor = support_height(self.boxes, self.xy + rel[t, :, :2])
+                    floor = self._floor(rel[t], self.xy)
                     contact = (z + rel[t, :, 2] - self._radii - floor) < CONTACT_EPS
                 self._steps = (self._steps + [v_xy])[-self.HISTORY:]
             else:
@@ -177,7 +204,7 @@ class RootSolver:
                     if anchors is not None and anchors.any():
                         # keep only the anchors still touching now (tentative, same place)
                         z_now = self._grounded_z(rel[t], self.xy)
-                        floor = support_height(self.boxes, self.xy + rel[t, :, :2])
+                        floor = self._floor(rel[t], self.xy)
                         still = anchors & ((z_now + rel[t, :, 2] - self._radii - floor) < CONTACT_EPS)
                         if still.any():
                             anchors = still
@@ -189,11 +216,16 @@ class RootSolver:
                     com_step = step + com_rel[t, :2] - self._prev_com[:2]
                     self._steps = (self._steps + [com_step])[-self.HISTORY:]
                 self.xy = self.xy + step + drift[t]
-                z = self._grounded_z(rel[t], self.xy)
-                floor = support_height(self.boxes, self.xy + rel[t, :, :2])
+                floor = self._floor(rel[t], self.xy)
+                z = float(np.max(floor + self._radii - rel[t, :, 2]))
                 contact = (z + rel[t, :, 2] - self._radii - floor) < CONTACT_EPS
             if self._z is not None and self._prev_com is not None:
                 self._com_vz = (z + com_rel[t, 2] - self._z - self._prev_com[2]) / dt
+            if self.boxes:
+                eligible = self._eligible()
+                world = rel[t, :, :2] + self.xy
+                self._on_box = np.stack([eligible[b] & box.support & box.contains_xy(world)
+                                         for b, box in enumerate(self.boxes)])
             self._prev_contact = contact
             self._prev_rel = rel[t].copy()
             self._prev_com = com_rel[t].copy()
@@ -210,6 +242,7 @@ class RootSolver:
         other._prev_com = None if self._prev_com is None else self._prev_com.copy()
         other._com_vz = self._com_vz
         other._flight_used = self._flight_used
+        other._on_box = None if self._on_box is None else self._on_box.copy()
         other._air = self._air
         return other
 
@@ -397,4 +430,5 @@ class MotionBuilder:
 
 
 __all__ = ["Box", "RootSolver", "SyntheticMotion", "MotionBuilder", "support_height",
+           "FURNITURE_SLAB", "EDGE_BEVEL",
            "smoothstep", "GRAVITY", "LANDMARKS", "LM"]

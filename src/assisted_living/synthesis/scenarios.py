@@ -182,8 +182,9 @@ def run(script: Dict, seed: Optional[int] = None, where: str = "scenario",
     name = str(script.get("name", "scenario"))
     motion = b.finish({"activity": "scenario", "scenario": name})
     if noise_model is None:
-        noise_model = (SensorModel.from_dict({**sensor_model("calibrated").as_dict(), **noise})
-                       if isinstance(noise, dict) else sensor_model(noise))
+        noise_model = (SensorModel.from_dict({**sensor_model("calibrated", None, joint_model).as_dict(),
+                                              **noise})
+                       if isinstance(noise, dict) else sensor_model(noise, None, joint_model))
     seq = motion_to_sequence(motion, pose, noise_model, sensor_rng, subject,
                              activity=_main_label(motion.labels),
                              extra={"scenario": name, "synthesis_seed": str(seed),

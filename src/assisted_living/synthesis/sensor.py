@@ -11,6 +11,8 @@ Errors (:class:`SensorModel`), all switchable and calibrated in docs/synthesis.m
   (thesis section 3.1.1, after Khoshelham and Oude Elberink 2012):
   sigma = a + b d^2, white and a temporally correlated (AR(1)) tracker component;
 * lateral noise growing linearly with d (pixel footprint), white and correlated;
+* a common-mode jitter of the whole skeleton (the tracker fits one body to the depth
+  image, so its joints err together), AR(1), scaled like the above at the torso's distance;
 * hands and feet noisier than the trunk by ``extremity_scale``;
 * field of view 57 x 43 degrees and a depth range: the whole skeleton is lost when its
   torso, or two thirds of its joints, leave the view;
@@ -90,6 +92,9 @@ class SensorModel:
     corr_depth_b: float = 0.0
     corr_lateral_b: float = 0.0
     corr_tau_s: float = 0.3
+    common_depth_b: float = 0.0
+    common_lateral_b: float = 0.0
+    common_tau_s: float = 0.5
     extremity_scale: float = 1.0
     invalid_rate_hz: float = 0.0
     invalid_mean_s: float = 0.2
@@ -108,7 +113,8 @@ class SensorModel:
         if self.occlusion_mode not in ("inferred", "invalid"):
             raise ValueError("occlusion_mode must be 'inferred' or 'invalid'")
         for name in ("white_depth_a", "white_depth_b", "white_lateral_b", "corr_depth_b",
-                     "corr_lateral_b", "invalid_rate_hz", "dropout_per_min", "time_jitter_s"):
+                     "corr_lateral_b", "common_depth_b", "common_lateral_b", "invalid_rate_hz",
+                     "dropout_per_min", "time_jitter_s"):
             if getattr(self, name) < 0:
                 raise ValueError(f"{name} must be >= 0")
 
@@ -129,6 +135,17 @@ class SensorModel:
 
     def with_(self, **changes) -> "SensorModel":
         return replace(self, **changes)
+
+    def scaled(self, factor: float) -> "SensorModel":
+        """The same model with every noise amplitude multiplied by ``factor``."""
+        return replace(self, white_depth_a=self.white_depth_a * factor,
+                       white_depth_b=self.white_depth_b * factor,
+                       white_lateral_b=self.white_lateral_b * factor,
+                       corr_depth_b=self.corr_depth_b * factor,
+                       corr_lateral_b=self.corr_lateral_b * factor,
+                       common_depth_b=self.common_depth_b * factor,
+                       common_lateral_b=self.common_lateral_b * factor,
+                       inferred_error_m=self.inferred_error_m * factor)
 
     def as_dict(self) -> Dict:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self).items()}
@@ -209,14 +226,26 @@ class Observation:
     occluded: np.ndarray
 
 
-def observe(joints_world: np.ndarray, times: np.ndarray, joint_model: str, pose: SensorPose,
+def observe(joints_world: np.ndarray, times: np.ndarray, joint_model: str, pose,
             model: SensorModel, rng: np.random.Generator, boxes: SequenceType[Box] = (),
             rate_hz: float = 30.0) -> Observation:
-    """Noise-free world joints (T,J,3) -> what the Kinect tracker reports."""
+    """Noise-free world joints (T,J,3) -> what the Kinect tracker reports.
+
+    ``pose`` is one :class:`SensorPose`, or one per frame (a Kinect on a moving robot).
+    """
     jm = get_joint_model(joint_model)
     names = jm.joint_names
     n, j = joints_world.shape[:2]
-    true = pose.world_to_sensor(joints_world)
+    if isinstance(pose, SensorPose):
+        rot = np.broadcast_to(pose.rotation(), (n, 1, 3, 3))
+        origin = np.broadcast_to(pose.origin, (n, 1, 3))
+    else:
+        poses = list(pose)
+        if len(poses) != n:
+            raise ValueError(f"{len(poses)} sensor poses for {n} frames")
+        rot = np.stack([p.rotation() for p in poses])[:, None]
+        origin = np.stack([p.origin for p in poses])[:, None]
+    true = tmatvec3(np.broadcast_to(rot, (n, j, 3, 3)), joints_world - origin)
     dist = np.linalg.norm(true, axis=-1)
     # -- visibility ---------------------------------------------------------------------
     x = true[..., 0]
@@ -224,7 +253,6 @@ def observe(joints_world: np.ndarray, times: np.ndarray, joint_model: str, pose:
         in_view = ((x > 0) & (np.abs(np.arctan2(true[..., 1], x)) <= np.radians(FOV_H_DEG / 2))
                    & (np.abs(np.arctan2(true[..., 2], x)) <= np.radians(FOV_V_DEG / 2))
                    & (x >= model.depth_range[0]) & (x <= model.depth_range[1]))
-    origin = pose.origin
     occluded = np.zeros((n, j), dtype=bool)
     for box in boxes:
         if box.occluder:
@@ -263,6 +291,16 @@ def observe(joints_world: np.ndarray, times: np.ndarray, joint_model: str, pose:
     n_l1 = sigma_l_white * white[..., 1] + sigma_l_corr * corr[..., 1]
     n_l2 = sigma_l_white * white[..., 2] + sigma_l_corr * corr[..., 2]
     measured += n_depth[..., None] * u + n_l1[..., None] * e1 + n_l2[..., None] * e2
+    if model.common_depth_b > 0 or model.common_lateral_b > 0:
+        # the whole skeleton jitters together (the tracker fits one body to the depth image)
+        t_idx = jm.torso_index
+        rho_c = float(np.exp(-1.0 / (max(model.common_tau_s, 1e-3) * rate_hz)))
+        common = _ar1(n, (3,), rho_c, rng)
+        d_t = dist[:, t_idx]
+        shift = (model.common_depth_b * d_t ** 2 * common[:, 0])[:, None] * u[:, t_idx] \
+            + (model.common_lateral_b * d_t * common[:, 1])[:, None] * e1[:, t_idx] \
+            + (model.common_lateral_b * d_t * common[:, 2])[:, None] * e2[:, t_idx]
+        measured += shift[:, None, :]
     # -- occluded joints ------------------------------------------------------------------
     # NiTE keeps estimating joints it cannot see (occluded or outside the field of view)
     # and openni_tracker publishes them; with occlusion_mode="invalid" they are flagged.
