@@ -22,6 +22,7 @@ import numpy as np
 from filterpy.common import Q_discrete_white_noise
 from filterpy.kalman import KalmanFilter
 
+from .params import reject_unknown
 from .navigation import Pose2D
 
 DISABLED = "disabled"
@@ -207,10 +208,7 @@ class FollowerParams:
     @classmethod
     def from_dict(cls, values: dict) -> "FollowerParams":
         """Params from a dict (e.g. rospy.get_param('~')); unknown keys are an error."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(values) - known)
-        if unknown:
-            raise ValueError(f"unknown follower parameter(s) {unknown}; known: {sorted(known)}")
+        reject_unknown(values, {f.name for f in fields(cls)}, "follower parameter(s)")
         return cls(**values)
 
 
@@ -458,9 +456,7 @@ class FollowerNodeConfig:
         """From the ``~`` parameter dict; unknown or bad values raise ValueError naming them."""
         node_keys = {f.name for f in fields(cls)} - {"params"}
         law_keys = {f.name for f in fields(FollowerParams)}
-        unknown = sorted(set(values) - node_keys - law_keys)
-        if unknown:
-            raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(node_keys | law_keys)}")
+        reject_unknown(values, node_keys | law_keys)
         node = {k: v for k, v in values.items() if k in node_keys}
         law = FollowerParams(**{k: v for k, v in values.items() if k in law_keys})
         cfg = cls(params=law, **node)

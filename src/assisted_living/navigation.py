@@ -14,10 +14,12 @@ Frames follow REP 105: goals are in a world-fixed frame (``map`` when a map exis
 ``odom``); yaw is about z, counter-clockwise from x, in radians.
 """
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Optional, Sequence as SequenceType, Tuple
 
 import numpy as np
+
+from .params import config_from_params
 
 
 def wrap_angle(angle: float) -> float:
@@ -264,11 +266,7 @@ class NavigationGoalsConfig:
 
     @classmethod
     def from_params(cls, values: dict) -> "NavigationGoalsConfig":
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(values) - known)
-        if unknown:
-            raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(known)}")
-        cfg = cls(**values)
+        cfg = config_from_params(cls, values)
         if cfg.bounds is None:
             raise ValueError("~bounds is required: {x_min, x_max, y_min, y_max} in ~goal_frame")
         cfg.room()

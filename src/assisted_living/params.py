@@ -11,13 +11,17 @@ from typing import Mapping, Optional, Type, TypeVar
 T = TypeVar("T")
 
 
-def config_from_params(cls: Type[T], params: Mapping) -> T:
-    """``cls(**params)`` for a dataclass ``cls``; unknown keys are an error (a typo in a
-    YAML file must not be silently ignored)."""
-    known = {f.name for f in fields(cls)}
-    unknown = sorted(set(params) - known)
+def reject_unknown(params: Mapping, known, what: str = "parameter(s)") -> None:
+    """Raise ValueError naming every key of ``params`` not in ``known`` (a typo in a YAML
+    file must not be silently ignored)."""
+    unknown = sorted(set(params) - set(known))
     if unknown:
-        raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(known)}")
+        raise ValueError(f"unknown {what} {unknown}; known: {sorted(known)}")
+
+
+def config_from_params(cls: Type[T], params: Mapping) -> T:
+    """``cls(**params)`` for a dataclass ``cls``; unknown keys are an error."""
+    reject_unknown(params, {f.name for f in fields(cls)})
     return cls(**dict(params))
 
 

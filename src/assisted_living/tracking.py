@@ -27,6 +27,7 @@ from typing import Dict, List, Mapping, Optional, Sequence as SequenceType, Tupl
 
 import numpy as np
 
+from .params import config_from_params
 from .skeleton import OPENNI15, JointModel
 
 try:  # tf2_py is the C++ core of tf2_ros, without rospy.
@@ -483,11 +484,7 @@ class ListenerConfig:
     @classmethod
     def from_params(cls, params: Mapping) -> "ListenerConfig":
         """From a ``~`` parameter dict; unknown or bad values raise ValueError with the name."""
-        known = {f for f in cls.__dataclass_fields__}
-        unknown = sorted(set(params) - known)
-        if unknown:
-            raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(known)}")
-        cfg = cls(**{k: v for k, v in params.items()})
+        cfg = config_from_params(cls, params)
         for name in ("tracker_rate", "poll_rate", "lost_timeout", "joint_sync_tolerance",
                      "state_period", "warning_period"):
             value = getattr(cfg, name)

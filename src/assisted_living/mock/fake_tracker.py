@@ -27,6 +27,7 @@ from typing import Dict, List, Mapping, Optional, Tuple
 
 import numpy as np
 
+from ..params import config_from_params
 from ..sequence_io import Sequence
 from ..skeleton import KINECT20_TO_OPENNI15_INDEX, OPENNI15
 from ..tracking import (DEFAULT_SENSOR_FRAME, SIDES, matrix_quaternion, quaternion_matrix,
@@ -307,11 +308,7 @@ class FakeTrackerConfig:
 
     @classmethod
     def from_params(cls, params: Mapping) -> "FakeTrackerConfig":
-        known = set(cls.__dataclass_fields__)
-        unknown = sorted(set(params) - known)
-        if unknown:
-            raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(known)}")
-        cfg = cls(**dict(params))
+        cfg = config_from_params(cls, params)
         if not cfg.sequence_file:
             raise ValueError("~sequence_file is required (an .alseq file)")
         numbers = ("rate", "tracking_start", "tracking_stop", "time_shift", "second_user_start",

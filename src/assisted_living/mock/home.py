@@ -32,7 +32,7 @@ import numpy as np
 
 from ..activities import FALLING_DOWN
 from ..navigation import RoomBounds
-from ..params import check_number
+from ..params import check_number, reject_unknown
 from ..sequence_io import Sequence
 from ..skeleton import OPENNI15
 from ..synthesis.sensor import FOV_H_DEG, FOV_V_DEG
@@ -712,9 +712,7 @@ def _sub(params: Mapping, key: str, allowed) -> dict:
     value = params.get(key, {}) or {}
     if not isinstance(value, Mapping):
         raise ValueError(f"~{key} must be a mapping, not {value!r}")
-    unknown = sorted(set(value) - set(allowed))
-    if unknown:
-        raise ValueError(f"~{key} has unknown keys {unknown}; known: {sorted(allowed)}")
+    reject_unknown(value, allowed, f"keys of ~{key}:")
     return dict(value)
 
 
@@ -756,9 +754,7 @@ class HomeSimConfig:
     def from_params(cls, params: Mapping) -> "HomeSimConfig":
         """From the ``~`` dict; unknown keys and bad values raise ValueError naming them."""
         nested = ("room", "furniture", "person", "kinect", "answers")
-        unknown = sorted(set(params) - set(cls.FLAT) - set(nested))
-        if unknown:
-            raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(cls.FLAT + nested)}")
+        reject_unknown(params, cls.FLAT + nested)
         if "room" not in params:
             raise ValueError("~room {x_min, x_max, y_min, y_max} is required")
         room = RoomBounds.from_dict(_sub(params, "room", ("x_min", "x_max", "y_min", "y_max")))

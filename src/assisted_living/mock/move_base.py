@@ -15,6 +15,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import Optional, Tuple
 
+from ..params import reject_unknown
 from ..navigation import Pose2D, RoomBounds, wrap_angle
 from .base_sim import BaseLimits, DiffDriveBase
 
@@ -192,10 +193,7 @@ class MockBaseConfig:
         """From the ``~`` dict: flat node keys plus the dicts ``initial_pose`` {x, y, yaw},
         ``bounds`` {x_min, x_max, y_min, y_max} (omit for none), ``limits`` (BaseLimits)
         and ``controller`` (MoveBaseParams). Unknown or bad values raise ValueError."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(values) - known)
-        if unknown:
-            raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(known)}")
+        reject_unknown(values, {f.name for f in fields(cls)})
         values = dict(values)
         try:
             pose = values.pop("initial_pose", {}) or {}

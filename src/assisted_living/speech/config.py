@@ -1,33 +1,20 @@
 """Validated parameters of nodes/say and nodes/recognizer (defaults mirror config/say.yaml
 and config/recognizer.yaml). A bad or unknown parameter raises ValueError naming it."""
-import math
 import os
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
+
+from ..params import check_number, config_from_params
 
 SAY_BACKENDS = ("auto", "sound_play", "espeak", "file")
 AUDIO_SOURCES = ("topic", "microphone")
 
 
 def _from_params(cls, params):
-    params = dict(params or {})
-    known = {f.name for f in fields(cls)}
-    unknown = sorted(set(params) - known)
-    if unknown:
-        raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(known)}")
-    return cls(**params)
+    return config_from_params(cls, params or {})
 
 
 def _number(name, value, low=None, high=None, strict_low=False, integer=False):
-    kinds = (int,) if integer else (int, float)
-    ok = not isinstance(value, bool) and isinstance(value, kinds) and math.isfinite(value)
-    if ok and low is not None:
-        ok = value > low if strict_low else value >= low
-    if ok and high is not None:
-        ok = value <= high
-    if not ok:
-        bounds = "".join([f" {'>' if strict_low else '>='} {low}" if low is not None else "",
-                          f" <= {high}" if high is not None else ""])
-        raise ValueError(f"~{name} must be {'an integer' if integer else 'a number'}{bounds}, not {value!r}")
+    check_number(name, value, minimum=low, maximum=high, strict=strict_low, integer=integer)
 
 
 def _choice(name, value, choices):
