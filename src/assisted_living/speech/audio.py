@@ -4,14 +4,16 @@ WAV reading converts what it can (stereo to mono, other rates by polyphase resam
 refuses what it cannot (compressed or 8/24/32-bit files) with a clear error. Writing is
 atomic (temporary file, fsync, rename), so a reader never sees half a WAV.
 """
+import io
 import math
 import os
-import tempfile
 import wave
 from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
+
+from ..sequence_io import atomic_write_bytes
 
 SAMPLE_RATE = 16000
 SAMPLE_WIDTH = 2  # bytes, int16
@@ -52,24 +54,13 @@ def read_wav(path, sample_rate: int = SAMPLE_RATE) -> bytes:
 
 def write_wav(path, pcm, sample_rate: int = SAMPLE_RATE) -> None:
     """Write mono int16 PCM bytes to ``path`` atomically."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".wav", dir=folder)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            with wave.open(f, "wb") as w:
-                w.setnchannels(1)
-                w.setsampwidth(SAMPLE_WIDTH)
-                w.setframerate(sample_rate)
-                w.writeframes(bytes(pcm))
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    buffer = io.BytesIO()
+    with wave.open(buffer, "wb") as w:
+        w.setnchannels(1)
+        w.setsampwidth(SAMPLE_WIDTH)
+        w.setframerate(sample_rate)
+        w.writeframes(bytes(pcm))
+    atomic_write_bytes(path, buffer.getvalue())
 
 
 @dataclass(frozen=True)
