@@ -85,18 +85,27 @@ def _relabel(seqs, mapping):
     return seqs
 
 
+def requested_classes(args):
+    """The classes of ``--classes``, else CAD-60's 12 activities, else None (every label)."""
+    if args.classes:
+        return [c.strip() for c in args.classes.split(",") if c.strip()]
+    if args.dataset == "cad60":
+        return list(datasets.CAD60_ACTIVITIES)
+    return None
+
+
+def with_labels_among(seqs, classes):
+    """The sequences that have at least one frame labelled with one of ``classes``."""
+    return [s for s in seqs if any(str(l) in classes for l in s.labels)]
+
+
 def _cross_validation(args, methods, out_dir) -> int:
     started = time.time()
     protocol = args.protocol or evaluation.DEFAULT_PROTOCOL[args.dataset]
     seqs = _relabel(load_sequences(args), evaluation.parse_label_map(args.map))
-    if args.classes:
-        classes = [c.strip() for c in args.classes.split(",") if c.strip()]
-    elif args.dataset == "cad60":
-        classes = list(datasets.CAD60_ACTIVITIES)
-    else:
-        classes = None
+    classes = requested_classes(args)
     if classes is not None:
-        seqs = [s for s in seqs if any(str(l) in classes for l in s.labels)]
+        seqs = with_labels_among(seqs, classes)
         if not seqs:
             raise ValueError(f"no sequence has a label among {classes}")
     else:

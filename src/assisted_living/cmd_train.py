@@ -41,20 +41,15 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
-    from .cmd_evaluate import _relabel
+    from .cmd_evaluate import _relabel, requested_classes, with_labels_among
     from .model import ActivityModel
     started = time.time()
     try:
         seqs = datasets.load_dataset(args.dataset, args.data_dir, joints=args.joints)
         seqs = _relabel(seqs, evaluation.parse_label_map(args.map))
-        if args.classes:
-            classes = [c.strip() for c in args.classes.split(",") if c.strip()]
-        elif args.dataset == "cad60":
-            classes = list(datasets.CAD60_ACTIVITIES)
-        else:
-            classes = None
+        classes = requested_classes(args)
         if classes is not None:
-            seqs = [s for s in seqs if any(str(l) in classes for l in s.labels)]
+            seqs = with_labels_among(seqs, classes)
         if not seqs:
             raise ValueError(f"no training sequence has a label among {classes}")
         rate = float(seqs[0].rate_hz)
