@@ -4,7 +4,9 @@ description: stand, walk, fall forward, lie
 seed: 7
 subject: {seed: 905, index: 0}
 sensor: {x: 0.0, y: 0.0, height: 1.1, yaw_deg: 0.0, tilt_deg: -6.0}
-person: {x: 3.2, y: 0.3, yaw_deg: 180.0}
+# 3.6 m away: from 3.2 m a forward fall ends below the Kinect's field of view and the
+# tracker loses the person, which is a different test (nothing to recognise).
+person: {x: 3.6, y: 0.3, yaw_deg: 180.0}
 noise: calibrated
 segments:
   - {activity: standing still, duration: 4.0}
