@@ -29,7 +29,7 @@ class ClassificaConfig:
             raise ValueError(f"~base_classifiers must be a list of names, "
                              f"not {self.base_classifiers!r}")
         if not isinstance(self.publish_posterior, bool):
-            raise ValueError(f"~publish_posterior must be true or false")
+            raise ValueError("~publish_posterior must be true or false")
 
     def decision_overrides(self) -> dict:
         """Keyword overrides of the model's decision rule (WindowDecider parameters)."""
