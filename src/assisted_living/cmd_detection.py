@@ -19,6 +19,8 @@ def add_arguments(parser):
     parser.add_argument("--seed", type=int, default=2026)
     parser.add_argument("--first-subject", type=int, default=500,
                         help="first held-out subject index (training uses 0..9)")
+    parser.add_argument("--no-kinematic-check", dest="kinematic_check", action="store_false",
+                        help="decide on the posterior alone, without classifica's kinematic evidence")
     parser.add_argument("--out", default="", help="write detection.json here")
 
 
@@ -54,14 +56,17 @@ def run(args) -> int:
     rng = np.random.default_rng(args.seed)
     sequences = [scenarios.run(fall_script(i, rng, args.first_subject, args.seed)).sequence
                  for i in range(args.streams)]
-    result = detection_latencies(model, sequences, FALLING_DOWN)
+    result = detection_latencies(model, sequences, FALLING_DOWN,
+                                 kinematic_check={} if args.kinematic_check else None)
     result.update({"model": str(model_dir), "streams": args.streams, "seed": args.seed,
+                   "kinematic_check": args.kinematic_check,
                    "first_subject": args.first_subject})
     print(f"falls: {result['detected']}/{result['episodes']} detected (recall "
           f"{100 * result['recall']:.1f}%), latency from onset median "
           f"{result['latency_median_s']:.2f} s, max {result['latency_max_s']:.2f} s; "
           f"'falling down' decisions before the onset: "
-          f"{sum(r['early_false'] for r in result['rows'])}")
+          f"{sum(r['early_false'] for r in result['rows'])}; decided before the tracker lost the "
+          f"person: {result['detected_before_loss']}/{result['episodes']}")
     missed = [r["sequence"] for r in result["rows"] if r["latency_s"] is None]
     if missed:
         print("missed:", ", ".join(missed))

@@ -13,6 +13,7 @@ import sys
 import time
 
 from . import datasets, evaluation
+from .preprocessing import resample
 
 MSR_SETS = ("AS1", "AS2", "AS3")
 
@@ -57,6 +58,12 @@ def add_arguments(parser):
     parser.add_argument("--model", help="evaluate this trained model directory unchanged")
     parser.add_argument("--base", help="with --model: the base classifiers the DBMM uses, e.g. "
                         "NBC,SVM as on the thesis robot (default: all of the model's)")
+    parser.add_argument("--resample", choices=("model", "none"), default="model",
+                        help="with --model: resample sequences recorded at another skeleton rate "
+                             "to the model's (default), or use them as recorded")
+    parser.add_argument("--no-kinematic-check", dest="kinematic_check", action="store_false",
+                        help="with --model: decide risk classes on the posterior alone, without "
+                             "the kinematic evidence classifica uses (risk_check.py)")
     parser.add_argument("--out", help="output folder (default artifacts/eval/<dataset>)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
@@ -216,10 +223,22 @@ def _fixed_model(args, out_dir) -> int:
     if args.dataset == "cad60" and joints == 20:
         raise ValueError(f"model {args.model} uses 20 joints; CAD-60 has 15")
     seqs = load_sequences(args, joints=joints)
+    rate = float(model.feature_params["rate_hz"])
+    resampled = 0
+    if args.resample == "model":
+        max_gap = float(model.decision_params.get("max_gap_s", 1.0))
+        for k, seq in enumerate(seqs):
+            if abs(seq.rate_hz - rate) > 0.05 * rate:
+                seqs[k] = resample(seq, rate, max_gap)
+                resampled += 1
     mapping = evaluation.parse_label_map(args.map)
     base = [b.strip() for b in args.base.split(",") if b.strip()] if args.base else None
-    results = evaluation.evaluate_model(model, seqs, mapping, progress=not args.quiet, base=base)
+    check = {} if args.kinematic_check else None
+    results = evaluation.evaluate_model(model, seqs, mapping, progress=not args.quiet, base=base,
+                                        kinematic_check=check)
     results.update({"dataset": args.dataset, "model": str(args.model),
+                    "resampled_sequences": resampled, "resampled_to_hz": rate if resampled else None,
+                    "kinematic_check": args.kinematic_check,
                     "data_dir": str(datasets.data_root(args.data_dir)),
                     "library_versions": evaluation.library_versions(),
                     "code": evaluation.code_version()})

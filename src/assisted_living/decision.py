@@ -30,6 +30,17 @@ Rules, all in :meth:`WindowDecider.update`:
    also reset its ``DBMMFilter`` and ``StreamingFeatureExtractor``), and the frame opens
    a new window. A repeated time stamp is accepted as a frame.
 
+4. **Kinematic evidence** (optional, ``supported`` in :meth:`WindowDecider.update`: the
+   risk classes whose physical signature is present at the frame,
+   :class:`~.risk_check.KinematicRiskCheck`). An early decision of risk class r needs r
+   supported at the frame it fires; a window decision of r needs r supported at some frame
+   of the window, else the window decides the best class that is supported, and the
+   decision's ``overruled`` names r. ``supported=None`` means every class is.
+
+5. **Lost person.** ``lost(supported)`` when the tracker loses the person: a risk class
+   with kinematic evidence at the loss (a fast descent: a falling person often leaves the
+   Kinect's view) and a posterior above its threshold is decided at once.
+
 ``flush()`` returns the decision of the partial window (end of an offline sequence), if any.
 """
 from dataclasses import dataclass
@@ -44,7 +55,8 @@ RULES = ("final", "mean", "vote")
 class Decision:
     """One decision: ``label`` with ``posterior`` (C,) over ``class_names``; ``confidence``
     is ``posterior[label]``; ``early`` marks a risk decision before the window's end (its
-    ``window_start`` is then the start of the run above the threshold)."""
+    ``window_start`` is then the start of the run above the threshold); ``overruled`` is
+    the risk class the posterior favoured without kinematic evidence, if any."""
 
     label: str
     posterior: np.ndarray
@@ -53,6 +65,7 @@ class Decision:
     frame_count: int
     early: bool
     confidence: float
+    overruled: Optional[str] = None
 
 
 @dataclass(frozen=True)
@@ -132,13 +145,16 @@ class WindowDecider:
         self._sum = np.zeros(len(self.class_names))
         self._votes = np.zeros(len(self.class_names))
         self._last_posterior: Optional[np.ndarray] = None
+        self._supported_in_window = set(self.risk_classes)
+        self._evidence_given = False
 
     @property
     def frames_in_window(self) -> int:
         return self._frames
 
-    def update(self, timestamp: float, posterior) -> List[Union[Decision, Discontinuity]]:
-        """Add one frame; returns what it triggered, in order (usually nothing)."""
+    def update(self, timestamp: float, posterior, supported=None) -> List[Union[Decision, Discontinuity]]:
+        """Add one frame; returns what it triggered, in order (usually nothing).
+        ``supported``: the risk classes with kinematic evidence at this frame (rule 4)."""
         t = float(timestamp)
         if not np.isfinite(t):
             raise ValueError(f"timestamp must be finite, got {timestamp!r}")
@@ -163,12 +179,34 @@ class WindowDecider:
         self._sum += p
         self._votes[int(np.argmax(p))] += 1
         self._last_posterior = p.copy()
-        events.extend(self._risk_events(t, p))
+        if supported is not None:
+            if not self._evidence_given:
+                self._evidence_given = True
+                self._supported_in_window = set()
+            self._supported_in_window.update(supported)
+        events.extend(self._risk_events(t, p, supported))
         if t - self._window_start >= self.window_s:
             events.append(self._decide(t, early=False))
             self._window_start = t
             self._open_window()
         return events
+
+    def lost(self, supported=()) -> List[Decision]:
+        """The tracker lost the person after the last frame. Each risk class in
+        ``supported`` (kinematic evidence at the loss, e.g. going down fast) whose last
+        posterior is >= its threshold and that has not fired in this run is decided at
+        once (early; the minimum time is waived: no more frames will come). Then reset."""
+        out = []
+        if self._last_posterior is not None:
+            p = self._last_posterior
+            for r, idx in self._risk_index.items():
+                if r in supported and p[idx] >= self.risk_threshold[r] and not self._run_fired[r]:
+                    start = self._run_start[r] if self._run_start[r] is not None else self._last_time
+                    out.append(Decision(label=r, posterior=p.copy(), window_start=start,
+                                        window_end=self._last_time, frame_count=self._frames,
+                                        early=True, confidence=float(p[idx])))
+        self.reset()
+        return out
 
     def flush(self) -> Optional[Decision]:
         """The decision of the open, partial window (None if it has no frame); then reset."""
@@ -178,13 +216,14 @@ class WindowDecider:
         self.reset()
         return decision
 
-    def _risk_events(self, t, p):
+    def _risk_events(self, t, p, supported):
         out = []
         for r, idx in self._risk_index.items():
             if p[idx] >= self.risk_threshold[r]:
                 if self._run_start[r] is None:
                     self._run_start[r] = t
-                if not self._run_fired[r] and t - self._run_start[r] >= self.risk_min_s[r]:
+                if not self._run_fired[r] and t - self._run_start[r] >= self.risk_min_s[r] \
+                        and (supported is None or r in supported):
                     self._run_fired[r] = True
                     out.append(Decision(label=r, posterior=p.copy(),
                                         window_start=self._run_start[r], window_end=t,
@@ -207,7 +246,14 @@ class WindowDecider:
             posterior = mean
             best = np.flatnonzero(self._votes == self._votes.max())
             idx = int(best[np.argmax(mean[best])])
+        overruled = None
+        label = self.class_names[idx]
+        if label in self._risk_index and label not in self._supported_in_window:
+            overruled = label
+            allowed = np.array([c not in self._risk_index or c in self._supported_in_window
+                                for c in self.class_names])
+            idx = int(np.flatnonzero(allowed)[np.argmax(posterior[allowed])])
         return Decision(label=self.class_names[idx], posterior=posterior.copy(),
                         window_start=self._window_start, window_end=t,
                         frame_count=self._frames, early=early,
-                        confidence=float(posterior[idx]))
+                        confidence=float(posterior[idx]), overruled=overruled)

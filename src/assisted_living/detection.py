@@ -1,7 +1,7 @@
 """Risk-detection figures of a fixed model over labelled streams (issue 4): recall of a
 risk class and the latency from its onset to the first decision of that class, with the
 streaming decision rule the online classifica node uses (evaluation.model_stream)."""
-from typing import Dict, List, Sequence as SequenceType
+from typing import Dict, List, Mapping, Optional, Sequence as SequenceType
 
 import numpy as np
 
@@ -17,18 +17,29 @@ def episodes(labels, times, risk_class: str) -> List[tuple]:
 
 
 def detection_latencies(model, sequences: SequenceType[Sequence], risk_class: str,
-                        max_latency_s: float = 10.0) -> Dict[str, object]:
+                        max_latency_s: float = 10.0,
+                        kinematic_check: Optional[Mapping[str, float]] = {}) -> Dict[str, object]:
     """For every episode of ``risk_class`` in ``sequences``: detected when a decision of
     that class ends at or after the onset and within ``max_latency_s`` of it; the latency
     is the decision's time (its ``window_end``, the frame that triggered it) minus the
-    onset. Decisions of the class before the onset are counted as ``early_false``."""
+    onset. Decisions of the class before the onset are counted as ``early_false``.
+    ``decided_before_loss``: the decision came before the torso was first lost after the
+    onset. Online, the tracker drops frames without a torso and classifica restarts when
+    the person is lost, so only those detections would happen on the robot; offline the
+    invalid frames still reach the filter, whose posterior lingers.
+    ``kinematic_check``: as in evaluation.model_stream (None: posterior alone)."""
     rows = []
     for seq in sequences:
-        _, events = model_stream(model, seq)
+        _, events = model_stream(model, seq, kinematic_check=kinematic_check)
         decisions = [e for e in events if getattr(e, "label", None) == risk_class]
+        torso_seen = seq.valid[:, seq.model.torso_index]
         for onset, end in episodes(seq.labels, seq.times, risk_class):
             after = [d for d in decisions if onset <= d.window_end <= onset + max_latency_s]
+            lost = np.flatnonzero((seq.times >= onset) & ~torso_seen)
+            lost_at = float(seq.times[lost[0]]) if len(lost) else None
             rows.append({
+                "tracking_lost_after_s": None if lost_at is None else lost_at - onset,
+                "decided_before_loss": bool(after) and (lost_at is None or after[0].window_end < lost_at),
                 "sequence": seq.extra.get("scenario", seq.source), "subject": seq.subject,
                 "onset_s": onset - float(seq.times[0]),
                 "latency_s": (after[0].window_end - onset) if after else None,
@@ -39,6 +50,7 @@ def detection_latencies(model, sequences: SequenceType[Sequence], risk_class: st
     return {
         "risk_class": risk_class, "episodes": len(rows), "detected": int(len(latencies)),
         "recall": float(len(latencies) / len(rows)) if rows else None,
+        "detected_before_loss": sum(r["decided_before_loss"] for r in rows),
         "latency_median_s": float(np.median(latencies)) if len(latencies) else None,
         "latency_max_s": float(latencies.max()) if len(latencies) else None,
         "max_latency_s": max_latency_s, "rows": rows,

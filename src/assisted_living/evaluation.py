@@ -41,6 +41,9 @@ import numpy as np
 from .features import FeatureExtractor
 from .preprocessing import MinMaxNormalizer, moving_average
 from .sequence_io import Sequence, atomic_write_text
+from .tracking import ListenerConfig
+
+LOST_TIMEOUT_S = ListenerConfig.lost_timeout  # tf_listener's default (config/tf_listener.yaml)
 
 METHODS = ("NBC", "SVM", "kNN", "AV", "DBMM")
 BASE_METHODS = ("NBC", "SVM", "kNN")
@@ -550,33 +553,85 @@ def _stream_breaks(times, max_gap_s) -> List[Tuple[int, int]]:
     return list(zip(bounds[:-1], bounds[1:]))
 
 
-def model_stream(model, seq: Sequence, decider=None, base: Optional[SequenceType[str]] = None):
+def delivered_blocks(seq: Sequence, lost_timeout_s: float) -> List[Tuple[np.ndarray, bool]]:
+    """What reaches classifica of ``seq`` online: ``[(frame indices, ends_lost)]``.
+
+    tf_listener drops the frames without a tracked torso and reports the person lost when
+    none of their joints has been seen for ``lost_timeout_s`` (a stretch of frames with no
+    valid joint, or a gap in the stamps); classifica then restarts. So a block is a run of
+    frames with a valid torso between two losses; ``ends_lost`` says a loss ended it (the
+    last block of a sequence ends with the sequence instead, unless nothing is seen over
+    its last ``lost_timeout_s``).
+    """
+    times = np.asarray(seq.times, dtype=float)
+    seen = np.flatnonzero(seq.valid.any(axis=1))
+    torso = seq.valid[:, seq.model.torso_index]
+    blocks, current = [], []
+    for n, k in enumerate(seen):
+        if torso[k]:
+            current.append(k)
+        nxt = seen[n + 1] if n + 1 < len(seen) else None
+        if nxt is not None and (times[nxt] < times[k] or times[nxt] - times[k] > lost_timeout_s):
+            if current:
+                blocks.append((np.array(current, dtype=int), True))
+            current = []
+    if current:  # nothing seen over the end of the sequence for long: lost there too
+        ends_lost = len(seen) > 0 and times[-1] - times[seen[-1]] > lost_timeout_s
+        blocks.append((np.array(current, dtype=int), bool(ends_lost)))
+    return blocks
+
+
+def model_stream(model, seq: Sequence, decider=None, base: Optional[SequenceType[str]] = None,
+                 kinematic_check: Optional[Mapping[str, float]] = {},
+                 lost_timeout_s: float = LOST_TIMEOUT_S):
     """What the online recogniser would output over ``seq``: (posteriors (T, C), events).
 
-    Equal to pushing every frame through ``model.StreamingRecognizer(model, base=base)``
-    (same features, normaliser, base classifiers, filter and decision rule, restarted at
-    the same stream breaks; a unit test checks it), but with the features and base
-    classifiers computed per block of frames, which is much faster. The window left open
-    at the end is decided (``flush``). ``base``: the base classifiers used (default all).
+    The frames that reach classifica (:func:`delivered_blocks`) are pushed through
+    ``model.StreamingRecognizer(model, base=base, kinematic_check=...)``, with ``lost()``
+    where the tracker would lose the person (a unit test checks the equality), but with
+    the features and base classifiers computed per block of frames, which is much faster.
+    The window left open at the end is decided (``flush``). A frame that does not reach
+    classifica keeps the previous frame's posterior (uniform before the first one).
+    ``base``: the base classifiers used (default all). ``kinematic_check``: as for
+    StreamingRecognizer (None: posterior alone).
     """
     decider = decider or model.make_decider()
     decider.reset()
     extractor = model.extractor()
     members = model.ensemble.member_indices(base) if base else None
     dbmm_filter = model.ensemble.make_filter(members=members)
-    posteriors = np.empty((len(seq), len(model.classes)))
-    for start, end in _stream_breaks(seq.times, decider.max_gap_s):
-        feats = extractor.transform(seq.positions[start:end], seq.valid[start:end], seq.times[start:end])
-        base_probas = model.ensemble.base_predict_proba(model.normalizer.transform(feats))
-        if members is not None:
-            base_probas = base_probas[members]
-        posteriors[start:end] = dbmm_filter.filter_sequence(base_probas)
+    check = None if kinematic_check is None else model.make_risk_check(**kinematic_check)
+    n_classes = len(model.classes)
+    posteriors = np.full((len(seq), n_classes), np.nan)
     events = []
-    for stamp, posterior in zip(seq.times, posteriors):
-        events.extend(decider.update(stamp, posterior))
+    for frames, ends_lost in delivered_blocks(seq, lost_timeout_s):
+        times = seq.times[frames]
+        supported = [None] * len(frames)
+        for start, end in _stream_breaks(times, decider.max_gap_s):
+            idx = frames[start:end]
+            feats = extractor.transform(seq.positions[idx], seq.valid[idx], seq.times[idx])
+            base_probas = model.ensemble.base_predict_proba(model.normalizer.transform(feats))
+            if members is not None:
+                base_probas = base_probas[members]
+            posteriors[idx] = dbmm_filter.filter_sequence(base_probas)
+            if check is not None:
+                check.reset()
+                for n, i in zip(range(start, end), idx):
+                    supported[n] = check.push(seq.positions[i], seq.valid[i], seq.times[i])
+        for i, support in zip(frames, supported):
+            events.extend(decider.update(seq.times[i], posteriors[i], support))
+        if ends_lost:
+            events.extend(decider.lost(check.lost() if check is not None else frozenset()))
+            if check is not None:
+                check.reset()
     last = decider.flush()
     if last is not None:
         events.append(last)
+    previous = np.full(n_classes, 1.0 / n_classes)
+    for i in range(len(seq)):  # frames that did not reach classifica keep the last posterior
+        if np.isnan(posteriors[i, 0]):
+            posteriors[i] = previous
+        previous = posteriors[i]
     return posteriors, events
 
 
@@ -588,7 +643,8 @@ def _duration_s(seq: Sequence) -> float:
 
 
 def evaluate_model(model, sequences: SequenceType[Sequence], label_map: Mapping[str, str],
-                   progress: bool = True, base: Optional[SequenceType[str]] = None) -> Dict[str, object]:
+                   progress: bool = True, base: Optional[SequenceType[str]] = None,
+                   kinematic_check: Optional[Mapping[str, float]] = {}) -> Dict[str, object]:
     """Run a trained ``model`` unchanged over ``sequences`` (issue 4, "Evaluating a fixed model").
 
     ``label_map`` maps dataset labels to model classes (empty: labels that are model
@@ -601,7 +657,9 @@ def evaluate_model(model, sequences: SequenceType[Sequence], label_map: Mapping[
     frames): a decision of the risk class at a frame whose true label is not that class.
     An early decision and the window decision after it in the same window count once.
     ``base`` restricts the DBMM to some base classifiers, like the node's
-    ``base_classifiers`` parameter.
+    ``base_classifiers`` parameter; ``kinematic_check`` as in :func:`model_stream`.
+    The sequence-level truth is the mapped label of the last frame (what the final
+    posterior should say; a synthetic confounder ends standing).
     """
     from tqdm import tqdm
     classes = list(model.classes)
@@ -620,7 +678,8 @@ def evaluate_model(model, sequences: SequenceType[Sequence], label_map: Mapping[
     per_sequence = []
     for seq in tqdm(sequences, desc="model", unit="seq", disable=not progress, leave=False):
         truth = np.array([lookup.get(mapping.get(str(l), ""), -1) for l in seq.labels])
-        posteriors, events = model_stream(model, seq, decider, base=base)
+        posteriors, events = model_stream(model, seq, decider, base=base,
+                                          kinematic_check=kinematic_check)
         duration = _duration_s(seq)
         seconds += duration
         if not (truth >= 0).any():
@@ -628,7 +687,7 @@ def evaluate_model(model, sequences: SequenceType[Sequence], label_map: Mapping[
         scored = truth >= 0
         y_true.append(truth[scored])
         y_pred.append(posteriors.argmax(axis=1)[scored])
-        seq_class = lookup.get(mapping.get(seq.activity, ""), -1)
+        seq_class = int(truth[-1]) if len(truth) else -1
         if seq_class >= 0:
             s_true.append(seq_class)
             s_pred.append(int(posteriors[-1].argmax()))

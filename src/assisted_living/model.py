@@ -34,7 +34,9 @@ from .dbmm import DBMMEnsemble
 from .decision import WindowDecider
 from .features import FEATURE_VERSION, FeatureExtractor, StreamingFeatureExtractor
 from .preprocessing import MinMaxNormalizer, moving_average
+from .risk_check import KinematicRiskCheck
 from .sequence_io import Sequence, atomic_write_text
+from .skeleton import get_joint_model
 
 MODEL_FORMAT = "assisted_living activity model"
 MODEL_FORMAT_VERSION = 1
@@ -108,6 +110,10 @@ class ActivityModel:
 
     def streaming_extractor(self) -> StreamingFeatureExtractor:
         return StreamingFeatureExtractor(**self.feature_params)
+
+    def make_risk_check(self, **params) -> KinematicRiskCheck:
+        """The kinematic evidence for this model's risk classes (``params``: its thresholds)."""
+        return KinematicRiskCheck(get_joint_model(self.joint_model), self.risk_classes, **params)
 
     def make_decider(self, **overrides) -> WindowDecider:
         params = dict(self.decision_params)
@@ -328,10 +334,12 @@ class StreamingRecognizer:
     discontinuity). ``flush()`` decides the open window (end of an offline sequence);
     ``reset()`` forgets everything (a new person). ``base`` (e.g. ``["NBC", "SVM"]``)
     uses only those base classifiers, as the thesis's robot did (section 5.2).
+    ``kinematic_check``: KinematicRiskCheck thresholds (``{}``: its defaults), or None to
+    decide risk classes on the posterior alone.
     """
 
     def __init__(self, model: ActivityModel, base: Optional[SequenceType[str]] = None,
-                 **decision_overrides):
+                 kinematic_check: Optional[Mapping[str, float]] = {}, **decision_overrides):
         self.model = model
         self.classes = model.classes
         self._features = model.streaming_extractor()
@@ -340,6 +348,7 @@ class StreamingRecognizer:
         self._members = model.ensemble.member_indices(self.base_names)
         self._filter = model.ensemble.make_filter(members=self._members)
         self.decider = model.make_decider(**decision_overrides)
+        self.risk_check = None if kinematic_check is None else model.make_risk_check(**kinematic_check)
         self._normalizer = model.normalizer
         self._ensemble = model.ensemble
         self._n_joints = self._features.model.n_joints
@@ -349,6 +358,8 @@ class StreamingRecognizer:
         self._features.reset()
         self._filter.reset()
         self.decider.reset()
+        if self.risk_check is not None:
+            self.risk_check.reset()
         self._last_stamp: Optional[float] = None
         self.last_events: List[object] = []
         self.posterior: Optional[np.ndarray] = None
@@ -363,13 +374,25 @@ class StreamingRecognizer:
                                              stamp - self._last_stamp > self.decider.max_gap_s):
             self._features.reset()
             self._filter.reset()
+            if self.risk_check is not None:
+                self.risk_check.reset()
         feats = self._features.push(positions, valid, stamp)
         x = self._normalizer.transform(feats)
         posterior = self._filter.update(self._ensemble.base_predict_proba_row(x, self._members))
-        self.last_events = self.decider.update(stamp, posterior)
+        supported = None if self.risk_check is None else self.risk_check.push(positions, valid, stamp)
+        self.last_events = self.decider.update(stamp, posterior, supported)
         self._last_stamp = stamp
         self.posterior = posterior
         return posterior
+
+    def lost(self) -> list:
+        """The tracker lost the person: the risk decisions that implies (a fall in
+        progress, see WindowDecider.lost; none without the kinematic check); then the
+        recogniser starts afresh."""
+        supported = self.risk_check.lost() if self.risk_check is not None else frozenset()
+        decisions = self.decider.lost(supported)
+        self.reset()
+        return decisions
 
     def flush(self):
         """The open window's decision (or None); the recogniser then starts afresh."""

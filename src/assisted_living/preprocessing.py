@@ -121,3 +121,43 @@ def _as_matrix(features, what: str) -> np.ndarray:
         bad = np.argwhere(~np.isfinite(x))[0]
         raise ValueError(f"{what}: non-finite feature at row {bad[0]}, column {bad[1]}")
     return x
+
+
+def resample(seq, rate_hz: float, max_gap_s: float = 1.0):
+    """``seq`` at a steady ``rate_hz``: joints linearly interpolated between neighbouring
+    frames (a joint is valid where both neighbours are), labels from the nearer frame.
+
+    For recordings at another or an irregular skeleton rate (UTKinect: 10-15 Hz with
+    dropped frames), so that temporal features spanning ``t_w`` *frames* span the time
+    they were trained on. Gaps longer than ``max_gap_s`` (and time going backwards) are
+    kept as breaks, not bridged. Returns a new Sequence with ``rate_hz`` set.
+    """
+    import dataclasses
+    if not (np.isfinite(rate_hz) and rate_hz > 0):
+        raise ValueError(f"rate_hz must be positive, got {rate_hz!r}")
+    times = np.asarray(seq.times, dtype=float)
+    if len(times) < 2:
+        return dataclasses.replace(seq, rate_hz=float(rate_hz))
+    step = np.diff(times)
+    cuts = np.flatnonzero((step <= 0) | (step > max_gap_s)) + 1
+    bounds = np.concatenate([[0], cuts, [len(times)]]).astype(int)
+    lower, upper, weight, out_times = [], [], [], []
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        t_new = times[a] + np.arange(int(np.floor((times[b - 1] - times[a]) * rate_hz + 1e-9)) + 1) / rate_hz
+        i = np.clip(np.searchsorted(times[a:b], t_new, side="right") - 1, 0, b - a - 1) + a
+        j = np.minimum(i + 1, b - 1)
+        span = times[j] - times[i]
+        w = np.where(span > 0, (t_new - times[i]) / np.where(span > 0, span, 1.0), 0.0)
+        lower.append(i), upper.append(j), weight.append(w), out_times.append(t_new)
+    i, j, w = np.concatenate(lower), np.concatenate(upper), np.concatenate(weight)[:, None, None]
+
+    def mix(arr):
+        return (1.0 - w) * arr[i] + w * arr[j]
+
+    valid = seq.valid[i] & seq.valid[j]
+    positions = np.where(valid[..., None], mix(seq.positions), 0.0)
+    positions_torso = np.where(valid[..., None], mix(seq.positions_torso), 0.0)
+    labels = np.where(w[:, 0, 0] < 0.5, seq.labels[i], seq.labels[j])
+    return dataclasses.replace(seq, positions=positions, positions_torso=positions_torso,
+                               valid=valid, times=np.concatenate(out_times),
+                               labels=np.asarray(labels, dtype=object), rate_hz=float(rate_hz))

@@ -125,3 +125,69 @@ def test_bad_parameters_and_inputs():
         d.update(float("nan"), post("running"))
     with pytest.raises(ValueError):
         d.update(0.0, np.full(4, np.nan))
+
+
+# ---------------------------------------------------------------- kinematic evidence (rule 4)
+def test_early_risk_waits_for_kinematic_evidence():
+    d = WindowDecider(CLASSES, risk_classes=["falling down", "running"], window_s=10.0,
+                      risk_threshold=0.7, risk_min_s=0.2)
+    fall = post("falling down")
+    # posterior says fall from t=0, but the body only shows it from t=0.5
+    events = []
+    for i in range(10):
+        t = i / 10
+        events += d.update(t, fall, supported=frozenset({"falling down"}) if t >= 0.5 else frozenset())
+    early = [e for e in events if e.early]
+    assert len(early) == 1 and early[0].label == "falling down"
+    assert early[0].window_end == pytest.approx(0.5) and early[0].window_start == 0.0
+
+
+def test_early_risk_never_fires_without_evidence_and_window_falls_back():
+    d = WindowDecider(CLASSES, risk_classes=["falling down", "running"], window_s=1.0,
+                      risk_threshold=0.7, risk_min_s=0.0)
+    p = np.array([0.3, 0.05, 0.6, 0.05])       # fall favoured, standing second
+    events = []
+    for i in range(11):
+        events += d.update(i / 10, p, supported=frozenset({"running"}))
+    assert not [e for e in events if e.early]
+    (dec,) = events
+    assert dec.label == "standing still" and dec.overruled == "falling down"
+    assert dec.confidence == pytest.approx(0.3)
+    np.testing.assert_allclose(dec.posterior, p)  # the posterior itself is reported unchanged
+
+
+def test_window_risk_decision_needs_evidence_on_one_frame_only():
+    d = WindowDecider(CLASSES, risk_classes=["falling down"], window_s=1.0, risk_threshold=0.99)
+    events = []
+    for i in range(11):
+        events += d.update(i / 10, post("falling down", 0.9),
+                           supported=frozenset({"falling down"}) if i == 3 else frozenset())
+    (dec,) = events
+    assert dec.label == "falling down" and dec.overruled is None
+    # the next window has no evidence at all: overruled
+    events = [e for i in range(1, 11)
+              for e in d.update(1.0 + i / 10, post("falling down", 0.9), supported=frozenset())]
+    assert [(e.label, e.overruled) for e in events] == [("standing still", "falling down")]
+
+
+def test_no_evidence_argument_means_posterior_alone():
+    d = WindowDecider(CLASSES, risk_classes=["falling down"], window_s=1.0, risk_min_s=0.0)
+    events = feed(d, [(i / 10, post("falling down")) for i in range(11)])
+    assert [(e.label, e.early) for e in events] == [("falling down", True), ("falling down", False)]
+
+
+def test_lost_decides_a_supported_risk_at_once_then_resets():
+    d = WindowDecider(CLASSES, risk_classes=["falling down", "running"], window_s=5.0,
+                      risk_threshold=0.7, risk_min_s=0.5)
+    feed(d, [(i / 10, post("falling down")) for i in range(3)])        # 0.2 s: too short to fire
+    (dec,) = d.lost(supported=frozenset({"falling down"}))
+    assert dec.label == "falling down" and dec.early
+    assert (dec.window_start, dec.window_end) == (0.0, pytest.approx(0.2))
+    assert d.frames_in_window == 0                                    # reset
+    feed(d, [(i / 10, post("falling down")) for i in range(3)])
+    assert d.lost(supported=frozenset()) == []                        # no evidence: nothing
+    feed(d, [(i / 10, post("standing still")) for i in range(3)])
+    assert d.lost(supported=frozenset({"falling down"})) == []        # posterior disagrees
+    # already fired in this run: not again
+    feed(d, [(i / 10, post("falling down")) for i in range(8)])
+    assert d.lost(supported=frozenset({"falling down"})) == []

@@ -115,24 +115,53 @@ def risk_model():
     return ActivityModel.fit(synthetic_dataset(subjects=3, per=1, n_frames=90), window=10, cv=3)
 
 
-def test_model_stream_equals_streaming_recognizer(risk_model):
-    seq = synthetic_sequence("walking", "s8", n_frames=80, seed=21)
-    # a gap of 3 s in the middle: both must restart there
-    seq.times[40:] += 3.0
-    posteriors, events = evaluation.model_stream(risk_model, seq)
-    recognizer = StreamingRecognizer(risk_model)
-    streamed, stream_events = [], []
+def _online(recognizer, seq, lost_timeout=0.3):
+    """What tf_listener + classifica do, frame by frame: frames without a torso are not
+    delivered; no joint seen for lost_timeout -> lost(); returns (posteriors, events)."""
+    posteriors, events, last_seen = [], [], None
+    torso = seq.model.torso_index
     for p, v, t in zip(seq.positions, seq.valid, seq.times):
-        streamed.append(recognizer.push(p, v, t))
-        stream_events += recognizer.last_events
+        if v.any():
+            if last_seen is not None and t - last_seen > lost_timeout:
+                events += recognizer.lost()
+            last_seen = t
+        if v[torso]:
+            posteriors.append(recognizer.push(p, v, t))
+            events += recognizer.last_events
     last = recognizer.flush()
-    np.testing.assert_allclose(posteriors, np.array(streamed), atol=1e-12)
-    assert [type(e).__name__ for e in events] == [type(e).__name__ for e in stream_events + [last]]
+    return np.array(posteriors), events + ([last] if last is not None else [])
+
+
+def _summary(events):
+    return [(type(e).__name__, getattr(e, "label", None), getattr(e, "early", None),
+             round(getattr(e, "window_end", getattr(e, "time", 0.0)), 6)) for e in events]
+
+
+def test_model_stream_equals_streaming_recognizer(risk_model):
+    seq = synthetic_sequence("walking", "s8", n_frames=400, seed=21)
+    seq.times[200:] += 3.0            # a gap of 3 s: the tracker loses the person
+    seq.valid[100:104, seq.model.torso_index] = False   # torso not tracked: frames dropped
+    seq.valid[300:320] = False        # nothing seen for 0.67 s: lost
+    posteriors, events = evaluation.model_stream(risk_model, seq)
+    online, online_events = _online(StreamingRecognizer(risk_model), seq)
+    delivered = seq.valid[:, seq.model.torso_index]
+    np.testing.assert_allclose(posteriors[delivered], online, atol=1e-12)
+    np.testing.assert_allclose(posteriors[100:104], posteriors[[99] * 4])  # carried over
+    assert _summary(events) == _summary(online_events)
+    assert sum(1 for e in events if type(e).__name__ == "Decision") >= 2
     two, _ = evaluation.model_stream(risk_model, seq, base=["NBC", "SVM"])
-    recognizer = StreamingRecognizer(risk_model, base=["NBC", "SVM"])
-    pushed = [recognizer.push(p, v, t) for p, v, t in zip(seq.positions, seq.valid, seq.times)]
-    np.testing.assert_allclose(two, np.array(pushed), atol=1e-12)
+    pushed, _ = _online(StreamingRecognizer(risk_model, base=["NBC", "SVM"]), seq)
+    np.testing.assert_allclose(two[delivered], pushed, atol=1e-12)
     assert not np.allclose(two, posteriors)
+
+
+def test_delivered_blocks():
+    seq = synthetic_sequence("walking", "s8", n_frames=60, seed=3)
+    seq.valid[10:12, seq.model.torso_index] = False
+    seq.valid[30:45] = False          # 0.5 s unseen > 0.3 s
+    blocks = evaluation.delivered_blocks(seq, 0.3)
+    assert [(list(f[[0, -1]]), len(f), lost) for f, lost in blocks] == \
+        [([0, 29], 28, True), ([45, 59], 15, False)]
 
 
 def test_fixed_model_false_alarms_and_mapping(risk_model):
@@ -147,7 +176,9 @@ def test_fixed_model_false_alarms_and_mapping(risk_model):
     for seq in walks:
         seq.labels[:] = "walk"
         seq.activity = "walk"
-    res = evaluation.evaluate_model(risk_model, jumps + walks, {"walk": "walking"}, progress=False)
+    # the toy "jumps" barely leave the ground: count alarms on the posterior rule alone
+    res = evaluation.evaluate_model(risk_model, jumps + walks, {"walk": "walking"}, progress=False,
+                                    kinematic_check=None)
     m = res["methods"]["model"]
     assert res["risk_classes"] == ["jumping"]
     assert m["frames"] == 200 and m["sequences"] == 1 and m["per_class"]["walking"]["sequences"] == 1

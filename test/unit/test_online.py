@@ -40,3 +40,14 @@ def test_check_number_bounds():
         check_number("x", 0, minimum=0, strict=True)
     with pytest.raises(ValueError, match="an integer"):
         check_number("x", 1.5, integer=True)
+
+
+def test_kinematic_check_parameters():
+    assert ClassificaConfig().kinematic_overrides()["fall_drop_m"] == 0.5
+    assert ClassificaConfig(kinematic_check=False).kinematic_overrides() is None
+    with pytest.raises(ValueError, match="fall_drop"):
+        ClassificaConfig(kinematic={"fall_drop": 0.5})          # a typo is named
+    with pytest.raises(ValueError, match="kinematic/fall_drop_m"):
+        ClassificaConfig(kinematic={"fall_drop_m": -0.5})
+    with pytest.raises(ValueError, match="kinematic_check"):
+        ClassificaConfig(kinematic_check="yes")

@@ -82,3 +82,36 @@ def test_minmax_rows_arrays_and_errors():
         MinMaxNormalizer.from_arrays([1.0], [0.0])
     with pytest.raises(RuntimeError):
         MinMaxNormalizer().transform(train)
+
+
+def _irregular_sequence():
+    from assisted_living.sequence_io import Sequence
+    ids = np.array([0, 2, 5, 7, 9, 12, 14, 16, 19, 21, 60, 62, 64])   # frame ids at 30 Hz, a gap
+    times = ids / 30.0
+    positions = np.zeros((len(ids), 15, 3))
+    positions[:, :, 0] = 2.0 + times[:, None]           # moving away at 1 m/s
+    positions[:, :, 2] = np.arange(15)[None, :] * 0.1
+    valid = np.ones((len(ids), 15), bool)
+    valid[3, 4] = False
+    labels = ["walk"] * 5 + ["sitDown"] * 8
+    return Sequence.from_sensor_positions(positions, valid=valid, times=times, labels=labels,
+                                          subject="s1", activity="walk", rate_hz=12.0)
+
+
+def test_resample_to_a_steady_rate_interpolates_and_keeps_breaks():
+    from assisted_living.preprocessing import resample
+    seq = _irregular_sequence()
+    out = resample(seq, 30.0, max_gap_s=0.5)
+    assert out.rate_hz == 30.0
+    # two blocks: ids 0..21 (22 frames at 30 Hz) and 60..64 (5 frames); the 1.3 s gap stays
+    assert len(out) == 22 + 5
+    np.testing.assert_allclose(np.diff(out.times[:22]), 1 / 30.0)
+    assert out.times[22] == pytest.approx(2.0)
+    np.testing.assert_allclose(out.positions[:, 0, 0], 2.0 + out.times)   # linear motion exact
+    # a joint is valid only where both neighbours are: frame 7 (id 7) was invalid for joint 4
+    assert not out.valid[5:10, 4].all() and out.valid[:, 3].all()
+    assert (out.positions[~out.valid] == 0).all()
+    assert list(out.labels[:8]) == ["walk"] * 8 and out.labels[-1] == "sitDown"
+    assert seq.rate_hz == 12.0 and len(seq) == 13                          # input untouched
+    with pytest.raises(ValueError, match="rate_hz"):
+        resample(seq, 0.0)

@@ -4,7 +4,9 @@ Each generator ``fn(builder, duration, **options)`` appends ``duration`` seconds
 with its class to a :class:`~.motion.MotionBuilder`, starting from wherever the previous
 segment left the person. A generator that needs another posture first (a seated activity
 after walking, walking after a fall) inserts the transition itself (``sitting down``,
-``standing up``, ``getting up``); those frames carry the transition's own label.
+``standing up``, ``getting up``); those frames carry the transition's own label. The
+standing that ends a confounder once the person is back up, and the stand after the last
+whole jump, are labelled ``standing still``: that is what the person is doing.
 
 Joint-angle shapes follow the normative curves of Winter (2009, chapter on gait) for
 walking, of Novacheck (Gait & Posture 1998) for running, and of the fall-kinematics
@@ -449,6 +451,7 @@ def jumping(b: MotionBuilder, duration: float, height: Tuple[float, float] = (0.
         stand = base_stance(b)
         if n_total - done < b.frames(1.6):   # no time left for a whole jump: stand
             rest = n_total - done
+            b.begin(thesis.STANDING_STILL, blend_s=0.0)
             b.emit(keyframes([0.0, 0.3], [b.pose, stand], rest, fs, warp=smoothstep) + _standing_sway(b, rest))
             break
         arms_swing = rng.random() < 0.75
@@ -691,8 +694,16 @@ def working_on_computer(b: MotionBuilder, duration: float, posture: str = None):
     r_up = frames["upper_trunk"]
     neck = rel[:, LM["neck"]]
     scale = b.subject.height / 1.70
-    fwd = rng.uniform(0.30, 0.42) * scale
-    drop = rng.uniform(0.28, 0.36) * scale
+    # Keyboard posture from the arm's own segments, after the ergonomics of computer work
+    # (ANSI/HFES 100-2007: upper arm 0-20 deg forward of vertical when neutral, up to ~45
+    # deg reaching for a keyboard or mouse on a desk; forearms near horizontal, elbow
+    # 70-135 deg), so that the hands sit where this body's arms put them.
+    body = b.body
+    upper_flex = np.radians(rng.uniform(10.0, 45.0))
+    forearm_pitch = np.radians(rng.uniform(-10.0, 20.0))     # above the horizontal
+    forearm = body["forearm"] + 0.5 * body["hand"]
+    fwd = body["upper_arm"] * np.sin(upper_flex) + forearm * np.cos(forearm_pitch)
+    drop = body["shoulder_drop"] + body["upper_arm"] * np.cos(upper_flex) - forearm * np.sin(forearm_pitch)
     spread = rng.uniform(0.11, 0.17) * scale
     mouse = np.zeros(n)
     for start, length in _episodes(b, n, 0.12, (2.0, 7.0)):
@@ -970,7 +981,8 @@ def _down_hold_up(b: MotionBuilder, label: str, low: np.ndarray, hold: np.ndarra
     else:
         b.emit(keyframes([0.0, t_up / 2, t_up], [b.pose, via, stand], b.frames(t_up), fs, warp=smoothstep))
     rest = b.frames(duration) - b.frames(t_down) - len(hold) - b.frames(t_up)
-    if rest > 0:
+    if rest > 0:  # back up: what follows is plain standing, and labelled so
+        b.begin(thesis.STANDING_STILL, blend_s=0.0)
         b.emit(_hold(b, stand, rest) + _standing_sway(b, rest))
 
 

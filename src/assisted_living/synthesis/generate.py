@@ -91,6 +91,11 @@ def make_builder(subject: Subject, joint_model: str, rng: np.random.Generator,
 
 # Dataset variants: the posture a seated-or-standing activity starts in, and lead-ins.
 SEATED_P = {thesis.WORKING_ON_COMPUTER: 0.75, thesis.TALKING_ON_THE_PHONE: 0.35}
+# Walking speed factor of a dataset walk (1 = Winter's young-adult norm, ~1.2 m/s at 1.70 m):
+# the people this robot watches over walk slower at home; comfortable gait speed is
+# 0.6-1.0 m/s in older adults and below 0.6 m/s in frail ones (Studenski et al., JAMA 2011;
+# Bohannon and Andrews 2011), so walks span ~0.5-1.3 m/s.
+WALK_SPEED_FACTOR = (0.4, 1.1)
 
 
 def synthesize_motion(subject: Subject, activity: str, seed: int, duration: float = DEFAULT_DURATION,
@@ -100,7 +105,7 @@ def synthesize_motion(subject: Subject, activity: str, seed: int, duration: floa
 
     Falls start after a short lead-in (0.5-2 s standing or walking, labelled as such), so
     every fall file has a real onset; seated variants of working on the computer and
-    talking on the phone start seated.
+    talking on the phone start seated; a walk draws its speed (``WALK_SPEED_FACTOR``).
     """
     if activity not in acts.GENERATORS:
         raise ValueError(f"unknown activity {activity!r}")
@@ -115,6 +120,8 @@ def synthesize_motion(subject: Subject, activity: str, seed: int, duration: floa
             acts.generate(b, thesis.WALKING, lead)
         else:
             acts.generate(b, thesis.STANDING_STILL, lead)
+    elif activity == thesis.WALKING and "speed" not in options:
+        options["speed"] = float(rng.uniform(*WALK_SPEED_FACTOR))
     elif activity in SEATED_P:
         if "posture" not in options:
             options["posture"] = "seated" if rng.random() < SEATED_P[activity] else "standing"

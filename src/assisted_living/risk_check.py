@@ -1,0 +1,161 @@
+"""Kinematic evidence for the risk classes: a risk decision needs the body to move like one.
+
+The DBMM's posterior says which activity the skeleton's features resemble most. On people
+unlike the training data (docs/results.md, "False alarms on real daily life") it can favour
+a risk class while the person stands still. A fall, a jump and a run each have a physical
+signature that needs no classifier, so :class:`KinematicRiskCheck` tests it on the torso
+joint, and the decision rule (:class:`~.decision.WindowDecider`) only decides a risk class
+while its signature is present. The check can only withhold risk decisions, never create one.
+
+Signatures (sensor frame, REP 103: z up; the torso joint, median of its last 3 valid
+positions against single-frame tracker glitches):
+
+- **falling down**: the torso drops by ``fall_drop_m`` or more within ``fall_within_s``
+  (falls lose their height in 0.5-1.5 s; an adult's torso is 0.9-1.2 m above the floor
+  standing and 0.1-0.3 m lying, but sits 0.3-0.45 m lower when seated). The evidence then
+  holds while the torso stays at least half that drop below where it fell from, i.e.
+  while the person is down, and ends when they get up. :meth:`KinematicRiskCheck.lost`
+  (the tracker lost the person) also supports it when the torso had dropped
+  ``lost_drop_m`` within ``fall_within_s`` and was still coming down at ``lost_speed_mps``
+  (over its last 0.3 s): a falling person often leaves the Kinect's view mid-fall.
+- **jumping**: a flight phase: on one frame of the last ``jump_within_s`` the torso is
+  ``jump_rise_m`` or more above its median height of the last ``baseline_s`` and both feet
+  are ``jump_feet_rise_m`` or more above theirs (standing up from a bend or a chair
+  raises the torso, a step or a kick one foot, only a jump both). Not supported while a
+  foot is not tracked.
+- **running**: over some ``speed_span_s`` within the last ``run_within_s`` the torso moved
+  horizontally at ``run_speed_mps`` or more (faster than brisk walking).
+
+The thresholds are physical, documented in docs/reaction.md, and not fitted to any
+evaluation data. ``reset()`` on a new person or a stream break, like the features.
+"""
+from collections import deque
+from typing import Iterable, Optional
+
+import numpy as np
+
+from . import activities
+from .skeleton import JointModel
+
+
+class KinematicRiskCheck:
+    """Streaming physical check of the risk classes; see the module docstring.
+
+    ``push(positions (J, 3), valid (J,), stamp)`` returns the frozenset of the
+    ``risk_classes`` whose signature is present at that frame (classes without a
+    signature here are always supported).
+    """
+
+    SIGNATURES = (activities.FALLING_DOWN, activities.JUMPING, activities.RUNNING)
+
+    def __init__(self, joint_model: JointModel, risk_classes: Iterable[str] = activities.RISK_ACTIVITIES,
+                 fall_drop_m: float = 0.5, fall_within_s: float = 2.0,
+                 lost_drop_m: float = 0.25,
+                 lost_speed_mps: float = 0.6, jump_rise_m: float = 0.08,
+                 jump_feet_rise_m: float = 0.04,
+                 jump_within_s: float = 1.0, baseline_s: float = 3.0,
+                 run_speed_mps: float = 1.5, run_within_s: float = 2.0, speed_span_s: float = 0.5):
+        self.joint_model = joint_model
+        self.risk_classes = tuple(risk_classes)
+        self.fall_drop_m = fall_drop_m
+        self.fall_within_s = fall_within_s
+        self.lost_drop_m = lost_drop_m
+        self.lost_speed_mps = lost_speed_mps
+        self.jump_rise_m = jump_rise_m
+        self.jump_feet_rise_m = jump_feet_rise_m
+        self.jump_within_s = jump_within_s
+        self.baseline_s = baseline_s
+        self.run_speed_mps = run_speed_mps
+        self.run_within_s = run_within_s
+        self.speed_span_s = speed_span_s
+        for name in ("fall_drop_m", "fall_within_s", "lost_drop_m", "lost_speed_mps",
+                     "jump_rise_m", "jump_feet_rise_m", "jump_within_s", "baseline_s",
+                     "run_speed_mps", "run_within_s", "speed_span_s"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                    not np.isfinite(value) or value <= 0:
+                raise ValueError(f"{name} must be a positive number, not {value!r}")
+        self._torso = joint_model.torso_index
+        self._feet = [joint_model.index("left_foot"), joint_model.index("right_foot")]
+        self._keep_s = max(fall_within_s, baseline_s, run_within_s + speed_span_s)
+        self.reset()
+
+    def reset(self) -> None:
+        self._raw = deque(maxlen=3)
+        self._raw_feet = [deque(maxlen=3), deque(maxlen=3)]
+        self._history = deque()  # (stamp, torso x, y, z, left foot z, right foot z), filtered
+        self._fall_from: Optional[float] = None
+        self._last: frozenset = frozenset(r for r in self.risk_classes
+                                          if r not in self.SIGNATURES)
+
+    def push(self, positions, valid, stamp: float) -> frozenset:
+        positions = np.asarray(positions, dtype=float)
+        torso = positions[self._torso]
+        if bool(np.asarray(valid)[self._torso]) and np.isfinite(torso).all():
+            self._raw.append(torso)
+            filtered = np.median(np.array(self._raw), axis=0)
+            feet = []
+            for joint, raw in zip(self._feet, self._raw_feet):
+                if bool(np.asarray(valid)[joint]) and np.isfinite(positions[joint]).all():
+                    raw.append(positions[joint, 2])
+                    feet.append(float(np.median(raw)))
+                else:
+                    raw.clear()
+                    feet.append(np.nan)
+            self._history.append((float(stamp), *filtered, *feet))
+            while self._history and stamp - self._history[0][0] > self._keep_s:
+                self._history.popleft()
+            self._last = self._evaluate(float(stamp))
+        return self._last  # an invalid torso keeps the previous frame's evidence
+
+    def lost(self) -> frozenset:
+        """The risk classes supported when the tracker loses the person after the last
+        frame: falling down if it already was, or if the torso was coming down fast."""
+        out = set()
+        if activities.FALLING_DOWN in self.risk_classes and len(self._history) >= 2:
+            h = np.array(self._history)
+            t, z = h[:, 0], h[:, 3]
+            top = float(z[t >= t[-1] - self.fall_within_s].max())
+            before = np.flatnonzero(t <= t[-1] - 0.3)
+            speed = (z[before[-1]] - z[-1]) / (t[-1] - t[before[-1]]) if len(before) else 0.0
+            if self._fall_from is not None or \
+                    (top - z[-1] >= self.lost_drop_m and speed >= self.lost_speed_mps):
+                out.add(activities.FALLING_DOWN)
+        return frozenset(out)
+
+    def _evaluate(self, now: float) -> frozenset:
+        h = np.array(self._history)
+        t, xy, z, feet = h[:, 0], h[:, 1:3], h[:, 3], h[:, 4:6]
+        supported = {r for r in self.risk_classes if r not in self.SIGNATURES}
+        # falling down: a fast drop, then staying down
+        recent = t >= now - self.fall_within_s
+        top = float(z[recent].max())
+        if top - z[-1] >= self.fall_drop_m:
+            self._fall_from = top if self._fall_from is None else max(self._fall_from, top)
+        if self._fall_from is not None and z[-1] > self._fall_from - self.fall_drop_m / 2:
+            self._fall_from = None  # back up
+        if self._fall_from is not None:
+            supported.add(activities.FALLING_DOWN)
+        # jumping: torso and both feet above their recent baselines on one frame
+        base = t >= now - self.baseline_s
+        last = t >= now - self.jump_within_s
+        torso_up = z[last] - np.median(z[base]) >= self.jump_rise_m
+        if torso_up.any():
+            with np.errstate(invalid="ignore"):
+                feet_base = np.nanmedian(feet[base], axis=0) if np.isfinite(feet[base]).any(axis=0).all() \
+                    else np.full(2, np.nan)
+                feet_up = (feet[last] - feet_base >= self.jump_feet_rise_m).all(axis=1)
+            if (torso_up & feet_up).any():
+                supported.add(activities.JUMPING)
+        # running: horizontal torso speed over speed_span_s
+        window = t >= now - self.run_within_s - self.speed_span_s
+        tw, pw = t[window], xy[window]
+        if len(tw) > 1 and tw[-1] - tw[0] >= self.speed_span_s:
+            ends = np.searchsorted(tw, tw + self.speed_span_s)
+            ok = ends < len(tw)
+            if ok.any():
+                span = tw[ends[ok]] - tw[ok]
+                speed = np.linalg.norm(pw[ends[ok]] - pw[ok], axis=1) / span
+                if float(speed.max()) >= self.run_speed_mps:
+                    supported.add(activities.RUNNING)
+        return frozenset(r for r in supported if r in self.risk_classes)

@@ -1,0 +1,141 @@
+"""The kinematic evidence for risk classes (risk_check.py) on simple torso trajectories."""
+import numpy as np
+import pytest
+
+from assisted_living.activities import FALLING_DOWN, JUMPING, RUNNING
+from assisted_living.risk_check import KinematicRiskCheck
+from assisted_living.skeleton import OPENNI15
+
+RATE = 30.0
+TORSO = OPENNI15.torso_index
+
+
+def frames(torso_xyz):
+    """A skeleton per torso position: every joint at a fixed offset from the torso."""
+    offsets = np.linspace(-0.5, 0.5, OPENNI15.n_joints)[:, None] * np.array([0.0, 0.2, 1.0])
+    for k, p in enumerate(np.asarray(torso_xyz, dtype=float)):
+        yield p + offsets - offsets[TORSO], np.ones(OPENNI15.n_joints, bool), k / RATE
+
+
+def run(check, torso_xyz, valid_torso=None):
+    out = []
+    for k, (pos, valid, t) in enumerate(frames(torso_xyz)):
+        if valid_torso is not None and not valid_torso[k]:
+            valid = valid.copy()
+            valid[TORSO] = False
+            pos = pos.copy()
+            pos[TORSO] = 0.0
+        out.append(check.push(pos, valid, t))
+    return out
+
+
+def standing(seconds, z=0.1, x=2.5, sway=0.005, seed=0):
+    n = int(seconds * RATE)
+    rng = np.random.default_rng(seed)
+    return np.column_stack([np.full(n, x), np.zeros(n), z + sway * rng.standard_normal(n)])
+
+
+def test_standing_still_supports_no_risk():
+    check = KinematicRiskCheck(OPENNI15)
+    assert all(s == frozenset() for s in run(check, standing(6.0)))
+
+
+def test_fall_is_supported_while_down_and_cleared_on_getting_up():
+    z_fall = np.concatenate([np.full(60, 0.1), np.linspace(0.1, -0.75, 30), np.full(90, -0.75),
+                             np.linspace(-0.75, 0.1, 60), np.full(60, 0.1)])
+    xyz = np.column_stack([np.full(len(z_fall), 2.5), np.zeros(len(z_fall)), z_fall])
+    support = [FALLING_DOWN in s for s in run(KinematicRiskCheck(OPENNI15), xyz)]
+    first = support.index(True)
+    assert 60 + 15 <= first <= 60 + 30          # once half a metre is lost
+    assert all(support[90:180])                 # lying: still supported after fall_within_s
+    assert not any(support[-50:])               # back up: cleared
+
+
+@pytest.mark.parametrize("drop, seconds", [(0.4, 0.8),     # sitting down fast: not deep enough
+                                           (0.8, 4.0)])    # lying down slowly: not fast enough
+def test_sitting_and_slow_lying_are_not_falls(drop, seconds):
+    n = int(seconds * RATE)
+    z = np.concatenate([np.full(60, 0.1), np.linspace(0.1, 0.1 - drop, n), np.full(90, 0.1 - drop)])
+    xyz = np.column_stack([np.full(len(z), 2.5), np.zeros(len(z)), z])
+    assert not any(FALLING_DOWN in s for s in run(KinematicRiskCheck(OPENNI15), xyz))
+
+
+def test_jump_needs_flight_above_the_baseline():
+    base = standing(3.0)
+    t = np.arange(int(0.4 * RATE)) / RATE
+    hop = np.column_stack([np.full(len(t), 2.5), np.zeros(len(t)), 0.1 + 4.9 * t * (0.4 - t)])  # 0.2 m
+    small = hop.copy()
+    small[:, 2] = 0.1 + (small[:, 2] - 0.1) * 0.2                                             # 4 cm
+    assert any(JUMPING in s for s in run(KinematicRiskCheck(OPENNI15), np.vstack([base, hop])))
+    assert not any(JUMPING in s for s in run(KinematicRiskCheck(OPENNI15), np.vstack([base, small])))
+
+
+@pytest.mark.parametrize("speed, expected", [(1.1, False), (2.5, True)])
+def test_running_needs_speed(speed, expected):
+    n = int(3 * RATE)
+    x = 1.0 + speed * np.arange(n) / RATE
+    xyz = np.column_stack([x, np.zeros(n), np.full(n, 0.1)])
+    assert any(RUNNING in s for s in run(KinematicRiskCheck(OPENNI15), xyz)) == expected
+
+
+def test_a_lost_torso_keeps_the_last_evidence_and_reset_forgets():
+    z = np.concatenate([np.full(60, 0.1), np.linspace(0.1, -0.75, 25), np.full(30, -0.75)])
+    xyz = np.column_stack([np.full(len(z), 2.5), np.zeros(len(z)), z])
+    valid = np.ones(len(z), bool)
+    valid[95:] = False
+    check = KinematicRiskCheck(OPENNI15)
+    support = run(check, xyz, valid)
+    assert FALLING_DOWN in support[94] and FALLING_DOWN in support[-1]
+    check.reset()
+    pos, ok, _ = next(frames(standing(0.1)))
+    assert check.push(pos, ok, 100.0) == frozenset()
+
+
+def test_classes_without_a_signature_are_always_supported_and_bad_params_rejected():
+    check = KinematicRiskCheck(OPENNI15, risk_classes=[FALLING_DOWN, "choking"])
+    assert run(check, standing(1.0))[-1] == frozenset({"choking"})
+    with pytest.raises(ValueError, match="fall_drop_m"):
+        KinematicRiskCheck(OPENNI15, fall_drop_m=-1)
+    with pytest.raises(ValueError, match="run_speed_mps"):
+        KinematicRiskCheck(OPENNI15, run_speed_mps=float("nan"))
+
+
+@pytest.mark.parametrize("seconds, expected", [(0.3, True),     # 1.3 m/s down, then gone
+                                               (1.2, False)])   # 0.3 m/s: not a fall's speed
+def test_lost_while_going_down_fast(seconds, expected):
+    n = int(seconds * RATE)
+    z = np.concatenate([np.full(60, 0.1), np.linspace(0.1, -0.3, n)])
+    xyz = np.column_stack([np.full(len(z), 2.5), np.zeros(len(z)), z])
+    check = KinematicRiskCheck(OPENNI15)
+    run(check, xyz)
+    assert (FALLING_DOWN in check.lost()) == expected
+
+
+def test_lost_while_standing_supports_nothing():
+    check = KinematicRiskCheck(OPENNI15)
+    run(check, standing(2.0))
+    assert check.lost() == frozenset()
+    assert KinematicRiskCheck(OPENNI15).lost() == frozenset()        # nothing seen yet
+
+
+def test_torso_rising_with_the_feet_on_the_floor_is_not_a_jump():
+    """Straightening up from a bend: the torso rises 0.3 m, the feet stay down."""
+    check = KinematicRiskCheck(OPENNI15)
+    feet = [OPENNI15.index("left_foot"), OPENNI15.index("right_foot")]
+    z = np.concatenate([np.full(60, -0.2), np.linspace(-0.2, 0.1, 30), np.full(30, 0.1)])
+    seen = []
+    for k, (pos, valid, t) in enumerate(frames(np.column_stack([np.full(len(z), 2.5), np.zeros(len(z)), z]))):
+        pos[feet, 2] = -0.9                      # on the floor throughout
+        seen.append(check.push(pos, valid, t))
+    assert not any(JUMPING in s for s in seen)
+    # the same with an untracked foot: no jump can be confirmed
+    check.reset()
+    base = standing(3.0)
+    t = np.arange(int(0.4 * RATE)) / RATE
+    hop = np.column_stack([np.full(len(t), 2.5), np.zeros(len(t)), 0.1 + 4.9 * t * (0.4 - t)])
+    out = []
+    for pos, valid, stamp in frames(np.vstack([base, hop])):
+        valid = valid.copy()
+        valid[feet[0]] = False
+        out.append(check.push(pos, valid, stamp))
+    assert not any(JUMPING in s for s in out)
