@@ -135,6 +135,7 @@ class WindowDecider:
 
     def reset(self) -> None:
         self._last_time: Optional[float] = None
+        self._latest: Optional[np.ndarray] = None  # the last frame's posterior, across windows
         self._window_start: Optional[float] = None
         self._open_window()
         self._run_start: Dict[str, Optional[float]] = {r: None for r in self.risk_classes}
@@ -179,6 +180,7 @@ class WindowDecider:
         self._sum += p
         self._votes[int(np.argmax(p))] += 1
         self._last_posterior = p.copy()
+        self._latest = self._last_posterior
         if supported is not None:
             if not self._evidence_given:
                 self._evidence_given = True
@@ -197,8 +199,8 @@ class WindowDecider:
         posterior is >= its threshold and that has not fired in this run is decided at
         once (early; the minimum time is waived: no more frames will come). Then reset."""
         out = []
-        if self._last_posterior is not None:
-            p = self._last_posterior
+        if self._latest is not None:
+            p = self._latest
             for r, idx in self._risk_index.items():
                 if r in supported and p[idx] >= self.risk_threshold[r] and not self._run_fired[r]:
                     start = self._run_start[r] if self._run_start[r] is not None else self._last_time

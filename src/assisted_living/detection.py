@@ -5,7 +5,7 @@ from typing import Dict, List, Mapping, Optional, Sequence as SequenceType
 
 import numpy as np
 
-from .evaluation import model_stream
+from .evaluation import LOST_TIMEOUT_S, delivered_blocks, model_stream
 from .sequence_io import Sequence
 
 
@@ -18,28 +18,30 @@ def episodes(labels, times, risk_class: str) -> List[tuple]:
 
 def detection_latencies(model, sequences: SequenceType[Sequence], risk_class: str,
                         max_latency_s: float = 10.0,
-                        kinematic_check: Optional[Mapping[str, float]] = {}) -> Dict[str, object]:
+                        kinematic_check: Optional[Mapping[str, float]] = {},
+                        lost_timeout_s: float = LOST_TIMEOUT_S) -> Dict[str, object]:
     """For every episode of ``risk_class`` in ``sequences``: detected when a decision of
     that class ends at or after the onset and within ``max_latency_s`` of it; the latency
     is the decision's time (its ``window_end``, the frame that triggered it) minus the
     onset. Decisions of the class before the onset are counted as ``early_false``.
-    ``decided_before_loss``: the decision came before the torso was first lost after the
-    onset. Online, the tracker drops frames without a torso and classifica restarts when
-    the person is lost, so only those detections would happen on the robot; offline the
-    invalid frames still reach the filter, whose posterior lingers.
+    ``decided_before_loss``: the decision came from a frame at or before the last one
+    classifica received before the tracker first lost the person after the onset
+    (evaluation.delivered_blocks; a decision made at the loss by ``lost()`` counts).
     ``kinematic_check``: as in evaluation.model_stream (None: posterior alone)."""
     rows = []
     for seq in sequences:
-        _, events = model_stream(model, seq, kinematic_check=kinematic_check)
+        _, events = model_stream(model, seq, kinematic_check=kinematic_check,
+                                 lost_timeout_s=lost_timeout_s)
         decisions = [e for e in events if getattr(e, "label", None) == risk_class]
-        torso_seen = seq.valid[:, seq.model.torso_index]
+        # the last frame classifica receives before each time the tracker loses the person
+        losses = [float(seq.times[frames[-1]]) for frames, lost in delivered_blocks(seq, lost_timeout_s)
+                  if lost]
         for onset, end in episodes(seq.labels, seq.times, risk_class):
             after = [d for d in decisions if onset <= d.window_end <= onset + max_latency_s]
-            lost = np.flatnonzero((seq.times >= onset) & ~torso_seen)
-            lost_at = float(seq.times[lost[0]]) if len(lost) else None
+            lost_at = next((t for t in losses if t >= onset), None)
             rows.append({
                 "tracking_lost_after_s": None if lost_at is None else lost_at - onset,
-                "decided_before_loss": bool(after) and (lost_at is None or after[0].window_end < lost_at),
+                "decided_before_loss": bool(after) and (lost_at is None or after[0].window_end <= lost_at),
                 "sequence": seq.extra.get("scenario", seq.source), "subject": seq.subject,
                 "onset_s": onset - float(seq.times[0]),
                 "latency_s": (after[0].window_end - onset) if after else None,

@@ -80,6 +80,9 @@ def false_alarm_table(out: pathlib.Path) -> str:
             hours += h
             cells = []
             for r in RISKS:
+                if r not in res["risk_classes"]:
+                    cells.append("n/a")  # not a class of this model
+                    continue
                 n = per[r]["false_alarms"]
                 counts[r] += n
                 cells.append(f"{n} ({n / h:.1f} / h)")

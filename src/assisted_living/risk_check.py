@@ -24,7 +24,8 @@ positions against single-frame tracker glitches):
   raises the torso, a step or a kick one foot, only a jump both). Not supported while a
   foot is not tracked.
 - **running**: over some ``speed_span_s`` within the last ``run_within_s`` the torso moved
-  horizontally at ``run_speed_mps`` or more (faster than brisk walking).
+  horizontally at ``run_speed_mps`` or more (faster than the people this robot serves
+  walk: 0.6-1.0 m/s at home; running indoors, with turns, is 1.3-2.5 m/s).
 
 The thresholds are physical, documented in docs/reaction.md, and not fitted to any
 evaluation data. ``reset()`` on a new person or a stream break, like the features.
@@ -54,7 +55,7 @@ class KinematicRiskCheck:
                  lost_speed_mps: float = 0.6, jump_rise_m: float = 0.08,
                  jump_feet_rise_m: float = 0.04,
                  jump_within_s: float = 1.0, baseline_s: float = 3.0,
-                 run_speed_mps: float = 1.5, run_within_s: float = 2.0, speed_span_s: float = 0.5):
+                 run_speed_mps: float = 1.0, run_within_s: float = 2.0, speed_span_s: float = 0.5):
         self.joint_model = joint_model
         self.risk_classes = tuple(risk_classes)
         self.fall_drop_m = fall_drop_m

@@ -191,3 +191,12 @@ def test_lost_decides_a_supported_risk_at_once_then_resets():
     # already fired in this run: not again
     feed(d, [(i / 10, post("falling down")) for i in range(8)])
     assert d.lost(supported=frozenset({"falling down"})) == []
+
+
+def test_lost_right_after_a_window_closed_still_decides():
+    d = WindowDecider(CLASSES, risk_classes=["falling down"], window_s=1.0, risk_min_s=0.5)
+    events = feed(d, [(i / 10, post("standing still")) for i in range(8)] +
+                  [(0.8, post("falling down")), (0.9, post("falling down")), (1.0, post("falling down"))])
+    assert [e.early for e in events] == [False]                        # the window closed at 1.0
+    (dec,) = d.lost(supported=frozenset({"falling down"}))
+    assert dec.label == "falling down" and dec.window_start == pytest.approx(0.8)

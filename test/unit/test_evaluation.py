@@ -249,3 +249,45 @@ def test_features_in_recording_context():
     with pytest.raises(ValueError, match="is not a cut of recording"):
         evaluation.sequence_features([other], config, progress=False,
                                      context={cut.extra["recording"]: whole})
+
+
+def _stand_then_jump(seed):
+    from assisted_living.sequence_io import Sequence
+    stand = synthetic_sequence("standing still", "s9", n_frames=90, seed=seed)
+    jump = synthetic_sequence("jumping", "s9", n_frames=120, seed=seed + 1, start_time=3.0)
+    return Sequence.from_sensor_positions(
+        np.concatenate([stand.positions, jump.positions]),
+        times=np.concatenate([stand.times, jump.times]),
+        labels=["standing still"] * 90 + ["jumping"] * 120, subject="s9", activity="jumping")
+
+
+def test_detection_latency_and_tracking_loss(risk_model):
+    from assisted_living.detection import detection_latencies
+    seq = _stand_then_jump(50)
+    res = detection_latencies(risk_model, [seq], "jumping", kinematic_check=None)
+    (row,) = res["rows"]
+    assert res["episodes"] == 1 and res["detected"] == 1 and row["early_false"] == 0
+    assert 0.0 <= row["latency_s"] <= 2.0 and row["decided_before_loss"]
+    assert row["tracking_lost_after_s"] is None
+    # the person vanishes 2 frames after the onset: nothing reaches classifica after that
+    lost = _stand_then_jump(50)
+    lost.valid[92:] = False
+    res = detection_latencies(risk_model, [lost], "jumping", kinematic_check=None)
+    (row,) = res["rows"]
+    assert res["detected"] == 0 and not row["decided_before_loss"]
+    assert row["tracking_lost_after_s"] == pytest.approx(1 / 30.0)
+
+
+def test_report_issue4_tables(tmp_path, risk_model):
+    from assisted_living import report_issue4
+    seq = _stand_then_jump(60)
+    res = evaluation.evaluate_model(risk_model, [seq], {}, progress=False)
+    for check in ("on", "off"):
+        for name in ("heldout", "cad60"):
+            evaluation.write_results(tmp_path / check / name, res)
+    heldout = report_issue4.heldout_table(tmp_path)
+    acc = f"{100 * res['methods']['model']['accuracy']:.2f}%"
+    assert heldout.count(acc) == 2 and "| true \\ predicted |" in heldout
+    alarms = report_issue4.false_alarm_table(tmp_path)
+    assert "| on | CAD-60 |" in alarms and "UTKinect" not in alarms   # absent sets left out
+    assert report_issue4.main([]) == 2

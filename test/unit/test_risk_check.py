@@ -70,7 +70,7 @@ def test_jump_needs_flight_above_the_baseline():
     assert not any(JUMPING in s for s in run(KinematicRiskCheck(OPENNI15), np.vstack([base, small])))
 
 
-@pytest.mark.parametrize("speed, expected", [(1.1, False), (2.5, True)])
+@pytest.mark.parametrize("speed, expected", [(0.8, False), (1.4, True)])
 def test_running_needs_speed(speed, expected):
     n = int(3 * RATE)
     x = 1.0 + speed * np.arange(n) / RATE
