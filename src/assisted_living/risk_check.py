@@ -17,7 +17,12 @@ positions against single-frame tracker glitches):
   while the person is down, and ends when they get up. :meth:`KinematicRiskCheck.lost`
   (the tracker lost the person) also supports it when the torso had dropped
   ``lost_drop_m`` within ``fall_within_s`` and was still coming down at ``lost_speed_mps``
-  (over its last 0.3 s): a falling person often leaves the Kinect's view mid-fall.
+  (over its last 0.3 s): a falling person often leaves the Kinect's view mid-fall. And a
+  person *found* on the floor (the fall unseen: out of view, before tracking) is supported
+  while lying: the head, trunk and legs within ``lying_height_m`` of each other vertically
+  (lying, the body's joints are within ~0.3 m; bent over, kneeling or seated on the floor,
+  the hips or the head are 0.7 m or more above the feet). At least ``lying_min_joints`` of
+  them must be tracked.
 - **jumping**: a flight phase: on one frame of the last ``jump_within_s`` the torso is
   ``jump_rise_m`` or more above its median height of the last ``baseline_s`` and both feet
   are ``jump_feet_rise_m`` or more above theirs (standing up from a bend or a chair
@@ -27,8 +32,10 @@ positions against single-frame tracker glitches):
   horizontally at ``run_speed_mps`` or more (faster than the people this robot serves
   walk: 0.6-1.0 m/s at home; running indoors, with turns, is 1.3-2.5 m/s).
 
-The thresholds are physical, documented in docs/reaction.md, and not fitted to any
-evaluation data. ``reset()`` on a new person or a stream break, like the features.
+The thresholds come from those physical figures and are explained in docs/features.md
+("Kinematic evidence"), which also says which were revised after a measurement; the two
+``lost_*`` values were chosen on validation fall streams. ``reset()`` on a new person or
+a stream break, like the features.
 """
 from collections import deque
 from typing import Iterable, Optional
@@ -37,6 +44,14 @@ import numpy as np
 
 from . import activities
 from .skeleton import JointModel
+
+
+def _median_of_few(values) -> float:
+    """The median of 1 to 3 numbers (np.median costs ~25 us a call; this runs per frame)."""
+    values = [float(v) for v in values]
+    if len(values) == 3:
+        return sum(values) - max(values) - min(values)
+    return sum(values) / len(values)
 
 
 class KinematicRiskCheck:
@@ -51,9 +66,9 @@ class KinematicRiskCheck:
 
     def __init__(self, joint_model: JointModel, risk_classes: Iterable[str] = activities.RISK_ACTIVITIES,
                  fall_drop_m: float = 0.5, fall_within_s: float = 2.0,
-                 lost_drop_m: float = 0.25,
-                 lost_speed_mps: float = 0.6, jump_rise_m: float = 0.08,
-                 jump_feet_rise_m: float = 0.04,
+                 lost_drop_m: float = 0.25, lost_speed_mps: float = 0.6,
+                 lying_height_m: float = 0.5, lying_min_joints: int = 8,
+                 jump_rise_m: float = 0.08, jump_feet_rise_m: float = 0.04,
                  jump_within_s: float = 1.0, baseline_s: float = 3.0,
                  run_speed_mps: float = 1.0, run_within_s: float = 2.0, speed_span_s: float = 0.5):
         self.joint_model = joint_model
@@ -62,6 +77,8 @@ class KinematicRiskCheck:
         self.fall_within_s = fall_within_s
         self.lost_drop_m = lost_drop_m
         self.lost_speed_mps = lost_speed_mps
+        self.lying_height_m = lying_height_m
+        self.lying_min_joints = lying_min_joints
         self.jump_rise_m = jump_rise_m
         self.jump_feet_rise_m = jump_feet_rise_m
         self.jump_within_s = jump_within_s
@@ -70,6 +87,7 @@ class KinematicRiskCheck:
         self.run_within_s = run_within_s
         self.speed_span_s = speed_span_s
         for name in ("fall_drop_m", "fall_within_s", "lost_drop_m", "lost_speed_mps",
+                     "lying_height_m", "lying_min_joints",
                      "jump_rise_m", "jump_feet_rise_m", "jump_within_s", "baseline_s",
                      "run_speed_mps", "run_within_s", "speed_span_s"):
             value = getattr(self, name)
@@ -78,14 +96,20 @@ class KinematicRiskCheck:
                 raise ValueError(f"{name} must be a positive number, not {value!r}")
         self._torso = joint_model.torso_index
         self._feet = [joint_model.index("left_foot"), joint_model.index("right_foot")]
+        self._body = np.array([joint_model.index(n) for n in joint_model.joint_names
+                               if not any(part in n for part in ("hand", "wrist", "elbow"))])
         self._keep_s = max(fall_within_s, baseline_s, run_within_s + speed_span_s)
         self.reset()
 
     def reset(self) -> None:
         self._raw = deque(maxlen=3)
         self._raw_feet = [deque(maxlen=3), deque(maxlen=3)]
-        self._history = deque()  # (stamp, torso x, y, z, left foot z, right foot z), filtered
+        # rows (stamp, torso x, y, z, left foot z, right foot z), filtered; live rows are
+        # self._rows[self._start:self._end], the last keep_s seconds
+        self._rows = np.empty((256, 6))
+        self._start = self._end = 0
         self._fall_from: Optional[float] = None
+        self._lying = False
         self._last: frozenset = frozenset(r for r in self.risk_classes
                                           if r not in self.SIGNATURES)
 
@@ -94,38 +118,57 @@ class KinematicRiskCheck:
         torso = positions[self._torso]
         if bool(np.asarray(valid)[self._torso]) and np.isfinite(torso).all():
             self._raw.append(torso)
-            filtered = np.median(np.array(self._raw), axis=0)
+            filtered = [_median_of_few([p[axis] for p in self._raw]) for axis in range(3)]
             feet = []
             for joint, raw in zip(self._feet, self._raw_feet):
                 if bool(np.asarray(valid)[joint]) and np.isfinite(positions[joint]).all():
-                    raw.append(positions[joint, 2])
-                    feet.append(float(np.median(raw)))
+                    raw.append(float(positions[joint, 2]))
+                    feet.append(_median_of_few(raw))
                 else:
                     raw.clear()
                     feet.append(np.nan)
-            self._history.append((float(stamp), *filtered, *feet))
-            while self._history and stamp - self._history[0][0] > self._keep_s:
-                self._history.popleft()
+            self._append((float(stamp), *filtered, *feet))
+            body = positions[self._body]
+            body_z = body[np.asarray(valid, dtype=bool)[self._body] & np.isfinite(body).all(axis=1), 2]
+            self._lying = len(body_z) >= self.lying_min_joints and \
+                float(body_z.max() - body_z.min()) <= self.lying_height_m
             self._last = self._evaluate(float(stamp))
         return self._last  # an invalid torso keeps the previous frame's evidence
+
+    @property
+    def _history(self) -> np.ndarray:
+        return self._rows[self._start:self._end]
+
+    def _append(self, row) -> None:
+        if self._end == len(self._rows):  # full: move the live rows to the front (or grow)
+            live = self._rows[self._start:self._end].copy()
+            if len(live) > len(self._rows) // 2:
+                self._rows = np.empty((2 * len(self._rows), 6))
+            self._rows[:len(live)] = live
+            self._start, self._end = 0, len(live)
+        self._rows[self._end] = row
+        self._end += 1
+        oldest = row[0] - self._keep_s
+        while self._rows[self._start, 0] < oldest:
+            self._start += 1
 
     def lost(self) -> frozenset:
         """The risk classes supported when the tracker loses the person after the last
         frame: falling down if it already was, or if the torso was coming down fast."""
         out = set()
         if activities.FALLING_DOWN in self.risk_classes and len(self._history) >= 2:
-            h = np.array(self._history)
+            h = self._history
             t, z = h[:, 0], h[:, 3]
             top = float(z[t >= t[-1] - self.fall_within_s].max())
             before = np.flatnonzero(t <= t[-1] - 0.3)
             speed = (z[before[-1]] - z[-1]) / (t[-1] - t[before[-1]]) if len(before) else 0.0
-            if self._fall_from is not None or \
+            if self._fall_from is not None or self._lying or \
                     (top - z[-1] >= self.lost_drop_m and speed >= self.lost_speed_mps):
                 out.add(activities.FALLING_DOWN)
         return frozenset(out)
 
     def _evaluate(self, now: float) -> frozenset:
-        h = np.array(self._history)
+        h = self._history
         t, xy, z, feet = h[:, 0], h[:, 1:3], h[:, 3], h[:, 4:6]
         supported = {r for r in self.risk_classes if r not in self.SIGNATURES}
         # falling down: a fast drop, then staying down
@@ -135,7 +178,7 @@ class KinematicRiskCheck:
             self._fall_from = top if self._fall_from is None else max(self._fall_from, top)
         if self._fall_from is not None and z[-1] > self._fall_from - self.fall_drop_m / 2:
             self._fall_from = None  # back up
-        if self._fall_from is not None:
+        if self._fall_from is not None or self._lying:
             supported.add(activities.FALLING_DOWN)
         # jumping: torso and both feet above their recent baselines on one frame
         base = t >= now - self.baseline_s

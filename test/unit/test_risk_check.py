@@ -139,3 +139,24 @@ def test_torso_rising_with_the_feet_on_the_floor_is_not_a_jump():
         valid[feet[0]] = False
         out.append(check.push(pos, valid, stamp))
     assert not any(JUMPING in s for s in out)
+
+
+def _lying_pose(height_spread):
+    """A skeleton stretched out along x, its joints within ``height_spread`` vertically."""
+    pos = np.zeros((OPENNI15.n_joints, 3))
+    pos[:, 0] = 2.0 + np.linspace(0.0, 1.5, OPENNI15.n_joints)
+    pos[:, 2] = -0.9 + np.linspace(0.0, height_spread, OPENNI15.n_joints)
+    return pos
+
+
+@pytest.mark.parametrize("spread, expected", [(0.3, True),     # lying on the floor
+                                              (0.9, False)])   # bent over: hips high
+def test_a_person_found_lying_supports_a_fall(spread, expected):
+    check = KinematicRiskCheck(OPENNI15)
+    valid = np.ones(OPENNI15.n_joints, bool)
+    out = [check.push(_lying_pose(spread), valid, k / RATE) for k in range(10)]
+    assert (FALLING_DOWN in out[-1]) == expected
+    # too few joints tracked: no verdict
+    valid[:8] = False
+    check.reset()
+    assert FALLING_DOWN not in check.push(_lying_pose(spread), valid, 0.0)
