@@ -13,3 +13,4 @@ map_clearance: 0.3            # m from occupied and unknown cells
 map_free_threshold: 20        # occupancy 0..100 at or below which a cell is free
 pause_while_following: true   # no exploring while follower/state is not "disabled"
 move_base_action: move_base
+look_around_turns: 3          # after losing a person, first turn in place this many times (a full turn in all), then wander; 0 = none

@@ -195,21 +195,30 @@ class ExplorationScheduler:
     ``person_tracked`` (a person is tracked, or the follower is active: goals are cancelled
     and none is sent) and ``waiting_to_resume`` (the person was lost; exploring resumes
     once they stay lost for ``resume_after_lost`` s).
-    ``step(t)`` returns ``"send"``, ``"cancel"`` or ``None``; call ``goal_sent(t)`` after
-    sending. Times are seconds on one clock.
+    ``step(t)`` returns ``"send"``, ``"look"``, ``"cancel"`` or ``None``; call
+    ``goal_sent(t)`` after sending. ``"look"``: exploring has just resumed after losing a
+    person, who is most likely close by (a step aside or a turn took them out of the
+    Kinect's view), so the first ``look_around_turns`` goals turn the robot in place by a
+    full turn's share each (:func:`look_around_goal`) before random goals. Times are seconds
+    on one clock.
     """
 
     EXPLORING = "exploring"
     PERSON_TRACKED = "person_tracked"
     WAITING_TO_RESUME = "waiting_to_resume"
 
-    def __init__(self, goal_period: float = 5.0, resume_after_lost: float = 5.0):
+    def __init__(self, goal_period: float = 5.0, resume_after_lost: float = 5.0,
+                 look_around_turns: int = 0):
         if not goal_period > 0:
             raise ValueError(f"goal_period must be > 0, got {goal_period}")
         if not resume_after_lost >= 0:
             raise ValueError(f"resume_after_lost must be >= 0, got {resume_after_lost}")
+        if isinstance(look_around_turns, bool) or not isinstance(look_around_turns, int) or \
+                look_around_turns < 0:
+            raise ValueError(f"look_around_turns must be an integer >= 0, got {look_around_turns!r}")
         self.goal_period = goal_period
         self.resume_after_lost = resume_after_lost
+        self.look_around_turns = look_around_turns
         self.reset()
 
     def reset(self) -> None:
@@ -217,6 +226,7 @@ class ExplorationScheduler:
         self._last_goal_time = None
         self._lost_since = None
         self._cancel_pending = False
+        self._looks_left = 0
 
     def on_person(self, t: float, present: bool) -> None:
         """A person is tracked (or the follower is active) / no longer is."""
@@ -233,17 +243,26 @@ class ExplorationScheduler:
         if self.state == self.WAITING_TO_RESUME and t - self._lost_since >= self.resume_after_lost:
             self.state = self.EXPLORING
             self._last_goal_time = None
+            self._looks_left = self.look_around_turns
         if self.state != self.EXPLORING:
             if self._cancel_pending:
                 self._cancel_pending = False
                 return "cancel"
             return None
         if self._last_goal_time is None or t - self._last_goal_time >= self.goal_period:
-            return "send"
+            return "look" if self._looks_left > 0 else "send"
         return None
 
     def goal_sent(self, t: float) -> None:
         self._last_goal_time = t
+        self._looks_left = max(0, self._looks_left - 1)
+
+
+def look_around_goal(robot: Pose2D, turns: int) -> Pose2D:
+    """The robot's own position, turned by 1/``turns`` of a full turn (counter-clockwise)."""
+    if turns < 1:
+        raise ValueError(f"turns must be >= 1, got {turns}")
+    return Pose2D(robot.x, robot.y, wrap_angle(robot.yaw + 2.0 * math.pi / turns))
 
 
 @dataclass(frozen=True)
@@ -263,6 +282,7 @@ class NavigationGoalsConfig:
     map_free_threshold: int = 20       # occupancy (0..100) at or below which a cell is free
     pause_while_following: bool = True  # no exploring while follower/state is not "disabled"
     move_base_action: str = "move_base"
+    look_around_turns: int = 3         # in-place turns after losing a person (0: none)
 
     @classmethod
     def from_params(cls, values: dict) -> "NavigationGoalsConfig":
@@ -301,4 +321,4 @@ class NavigationGoalsConfig:
                                    seed=None if self.seed < 0 else self.seed)
 
     def scheduler(self) -> ExplorationScheduler:
-        return ExplorationScheduler(self.goal_period, self.resume_after_lost)
+        return ExplorationScheduler(self.goal_period, self.resume_after_lost, self.look_around_turns)

@@ -126,11 +126,36 @@ def test_scheduler_person_back_while_waiting():
     assert s.step(10.0) is None and s.state == s.PERSON_TRACKED
 
 
+def test_scheduler_looks_around_after_losing_a_person_only():
+    s = ExplorationScheduler(goal_period=5.0, resume_after_lost=3.0, look_around_turns=3)
+    assert s.step(0.0) == "send"; s.goal_sent(0.0)          # the very first search: wander
+    s.on_person(1.0, True); s.step(1.0)
+    s.on_person(2.0, False)
+    kinds = []
+    for t in (5.0, 10.0, 15.0, 20.0, 25.0):
+        kinds.append(s.step(t)); s.goal_sent(t)
+    assert kinds == ["look", "look", "look", "send", "send"]
+    s.on_person(26.0, True); s.step(26.0)                   # found, lost again: look again
+    s.on_person(27.0, False)
+    assert s.step(30.0) == "look"
+
+
+def test_look_around_goal_turns_in_place():
+    from assisted_living.navigation import look_around_goal
+    goal = look_around_goal(Pose2D(1.0, -2.0, 3.0), 3)
+    assert (goal.x, goal.y) == (1.0, -2.0)
+    assert goal.yaw == pytest.approx(3.0 + 2 * math.pi / 3 - 2 * math.pi)   # wrapped
+    with pytest.raises(ValueError):
+        look_around_goal(Pose2D(0.0, 0.0, 0.0), 0)
+
+
 def test_scheduler_bad_params():
     with pytest.raises(ValueError):
         ExplorationScheduler(goal_period=0.0)
     with pytest.raises(ValueError):
         ExplorationScheduler(resume_after_lost=-1.0)
+    with pytest.raises(ValueError, match="look_around_turns"):
+        ExplorationScheduler(look_around_turns=1.5)
 
 
 def test_shipped_config_loads_and_node_config_is_checked():
