@@ -6,6 +6,7 @@ max_gap_s: 0.5             # a gap in the stream longer than this restarts recog
 risk_threshold: 0.0        # early risk decision threshold; 0 = the model's
 risk_min_s: -1.0           # early risk decision minimum time, s; < 0 = the model's
 publish_posterior: true    # publish every frame's posterior on activity_posterior
+fixed_frame: odom          # the kinematic check runs in this frame (tf from the skeleton's), so a turning robot does not make the person move; "" = sensor frame
 kinematic_check: true      # a risk decision also needs the body to move like one (risk_check.py); false = posterior alone
 kinematic:                 # its thresholds (docs/reaction.md), torso joint, sensor frame z up
   fall_drop_m: 0.5         # falling down: the torso drops this much ...

@@ -364,7 +364,9 @@ class StreamingRecognizer:
         self.last_events: List[object] = []
         self.posterior: Optional[np.ndarray] = None
 
-    def push(self, positions, valid, stamp: float) -> np.ndarray:
+    def push(self, positions, valid, stamp: float, sensor_pose=None) -> np.ndarray:
+        """``sensor_pose`` (R, t) to a fixed frame, for the kinematic check only
+        (KinematicRiskCheck.push); the features stay in the sensor frame, as trained."""
         positions = np.asarray(positions, dtype=float)
         if positions.shape != (self._n_joints, 3):
             raise ValueError(f"the model expects ({self._n_joints}, 3) joint positions "
@@ -379,7 +381,8 @@ class StreamingRecognizer:
         feats = self._features.push(positions, valid, stamp)
         x = self._normalizer.transform(feats)
         posterior = self._filter.update(self._ensemble.base_predict_proba_row(x, self._members))
-        supported = None if self.risk_check is None else self.risk_check.push(positions, valid, stamp)
+        supported = None if self.risk_check is None else \
+            self.risk_check.push(positions, valid, stamp, sensor_pose)
         self.last_events = self.decider.update(stamp, posterior, supported)
         self._last_stamp = stamp
         self.posterior = posterior

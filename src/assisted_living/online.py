@@ -19,7 +19,9 @@ class ClassificaConfig:
     """``model_dir`` empty means the package's ``models/default``; ``base_classifiers``
     empty means all of the model's; ``risk_threshold`` 0 and ``risk_min_s`` < 0 keep the
     model's early-decision rule. ``kinematic_check`` false decides risk classes on the
-    posterior alone; ``kinematic`` holds the KinematicRiskCheck thresholds."""
+    posterior alone; ``kinematic`` holds the KinematicRiskCheck thresholds; the check runs
+    in ``fixed_frame`` (tf from the skeleton's frame; "" or no transform: the sensor frame),
+    so the robot's own motion is not taken for the person's."""
 
     model_dir: str = ""
     base_classifiers: List[str] = field(default_factory=list)
@@ -30,6 +32,7 @@ class ClassificaConfig:
     publish_posterior: bool = True
     kinematic_check: bool = True
     kinematic: Dict[str, float] = field(default_factory=kinematic_defaults)
+    fixed_frame: str = "odom"
 
     def __post_init__(self):
         check_number("window_s", self.window_s, minimum=0, strict=True)
@@ -42,6 +45,8 @@ class ClassificaConfig:
                              f"not {self.base_classifiers!r}")
         if not isinstance(self.publish_posterior, bool):
             raise ValueError("~publish_posterior must be true or false")
+        if not isinstance(self.fixed_frame, str):
+            raise ValueError(f"~fixed_frame must be a frame name or \"\", not {self.fixed_frame!r}")
         if not isinstance(self.kinematic_check, bool):
             raise ValueError("~kinematic_check must be true or false")
         if not isinstance(self.kinematic, dict):

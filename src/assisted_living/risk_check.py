@@ -7,8 +7,9 @@ signature that needs no classifier, so :class:`KinematicRiskCheck` tests it on t
 joint, and the decision rule (:class:`~.decision.WindowDecider`) only decides a risk class
 while its signature is present. The check can only withhold risk decisions, never create one.
 
-Signatures (sensor frame, REP 103: z up; the torso joint, median of its last 3 valid
-positions against single-frame tracker glitches):
+Signatures (in a fixed frame such as odom when the sensor's pose is given, else the sensor
+frame; REP 103, z up; the torso joint, median of its last 3 valid positions against
+single-frame tracker glitches):
 
 - **falling down**: the torso drops by ``fall_drop_m`` or more within ``fall_within_s``
   (falls lose their height in 0.5-1.5 s; an adult's torso is 0.9-1.2 m above the floor
@@ -102,6 +103,7 @@ class KinematicRiskCheck:
         self.reset()
 
     def reset(self) -> None:
+        self._in_fixed_frame = False
         self._raw = deque(maxlen=3)
         self._raw_feet = [deque(maxlen=3), deque(maxlen=3)]
         # rows (stamp, torso x, y, z, left foot z, right foot z), filtered; live rows are
@@ -113,8 +115,18 @@ class KinematicRiskCheck:
         self._last: frozenset = frozenset(r for r in self.risk_classes
                                           if r not in self.SIGNATURES)
 
-    def push(self, positions, valid, stamp: float) -> frozenset:
+    def push(self, positions, valid, stamp: float, sensor_pose=None) -> frozenset:
+        """``sensor_pose``: (R (3, 3), t (3,)) taking sensor-frame points to a fixed frame
+        (z up, e.g. odom) at this frame, so that the robot's own motion (turning, driving)
+        does not look like the person's; None: the sensor frame (a static sensor). A switch
+        between the two restarts the history."""
         positions = np.asarray(positions, dtype=float)
+        if (sensor_pose is not None) != self._in_fixed_frame:
+            self.reset()
+            self._in_fixed_frame = sensor_pose is not None
+        if sensor_pose is not None:
+            rotation, translation = sensor_pose
+            positions = positions @ np.asarray(rotation, dtype=float).T + np.asarray(translation, dtype=float)
         torso = positions[self._torso]
         if bool(np.asarray(valid)[self._torso]) and np.isfinite(torso).all():
             self._raw.append(torso)

@@ -160,3 +160,33 @@ def test_a_person_found_lying_supports_a_fall(spread, expected):
     valid[:8] = False
     check.reset()
     assert FALLING_DOWN not in check.push(_lying_pose(spread), valid, 0.0)
+
+
+def test_a_turning_sensor_does_not_make_a_standing_person_run():
+    """The robot turns at 0.8 rad/s; the person stands 3 m away. In the sensor frame the
+    torso sweeps sideways at ~2.4 m/s; in the fixed frame it stays put."""
+    still = standing(3.0, x=3.0)
+    in_sensor, in_world = KinematicRiskCheck(OPENNI15), KinematicRiskCheck(OPENNI15)
+    seen_sensor, seen_world = [], []
+    for k, (pos, valid, t) in enumerate(frames(still)):
+        yaw = 0.8 * t
+        rot = np.array([[np.cos(yaw), -np.sin(yaw), 0.0], [np.sin(yaw), np.cos(yaw), 0.0],
+                        [0.0, 0.0, 1.0]])                       # sensor -> world
+        in_sensor_frame = pos @ rot                              # world -> sensor: R^T p
+        seen_sensor.append(in_sensor.push(in_sensor_frame, valid, t))
+        seen_world.append(in_world.push(in_sensor_frame, valid, t, sensor_pose=(rot, np.zeros(3))))
+    assert any(RUNNING in s for s in seen_sensor)
+    assert not any(RUNNING in s for s in seen_world)
+
+
+def test_switching_frames_restarts_the_history():
+    # 0.4 m down before the switch, 0.2 m more after: 0.6 m in all, but not in one frame
+    z = np.concatenate([np.linspace(0.1, -0.3, 30), np.linspace(-0.3, -0.5, 10), np.full(10, -0.5)])
+    xyz = np.column_stack([np.full(len(z), 2.5), np.zeros(len(z)), z])
+    for switch, expected in ((None, True), (30, False)):
+        check = KinematicRiskCheck(OPENNI15)
+        out = []
+        for k, (pos, valid, t) in enumerate(frames(xyz)):
+            pose = (np.eye(3), np.zeros(3)) if switch is not None and k >= switch else None
+            out.append(check.push(pos, valid, t, sensor_pose=pose))
+        assert any(FALLING_DOWN in s for s in out) == expected
