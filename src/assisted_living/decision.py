@@ -135,7 +135,7 @@ class WindowDecider:
 
     def reset(self) -> None:
         self._last_time: Optional[float] = None
-        self._latest: Optional[np.ndarray] = None  # the last frame's posterior, across windows
+        self._last_posterior: Optional[np.ndarray] = None  # the last frame's, across windows
         self._window_start: Optional[float] = None
         self._open_window()
         self._run_start: Dict[str, Optional[float]] = {r: None for r in self.risk_classes}
@@ -145,9 +145,9 @@ class WindowDecider:
         self._frames = 0
         self._sum = np.zeros(len(self.class_names))
         self._votes = np.zeros(len(self.class_names))
-        self._last_posterior: Optional[np.ndarray] = None
-        self._supported_in_window = set(self.risk_classes)
-        self._evidence_given = False
+        # risk classes with kinematic evidence on some frame of the window (None: no
+        # evidence was given, every class is supported)
+        self._supported_in_window: Optional[set] = None
 
     @property
     def frames_in_window(self) -> int:
@@ -180,12 +180,8 @@ class WindowDecider:
         self._sum += p
         self._votes[int(np.argmax(p))] += 1
         self._last_posterior = p.copy()
-        self._latest = self._last_posterior
         if supported is not None:
-            if not self._evidence_given:
-                self._evidence_given = True
-                self._supported_in_window = set()
-            self._supported_in_window.update(supported)
+            self._supported_in_window = (self._supported_in_window or set()) | set(supported)
         events.extend(self._risk_events(t, p, supported))
         if t - self._window_start >= self.window_s:
             events.append(self._decide(t, early=False))
@@ -199,8 +195,8 @@ class WindowDecider:
         posterior is >= its threshold and that has not fired in this run is decided at
         once (early; the minimum time is waived: no more frames will come). Then reset."""
         out = []
-        if self._latest is not None:
-            p = self._latest
+        if self._last_posterior is not None:
+            p = self._last_posterior
             for r, idx in self._risk_index.items():
                 if r in supported and p[idx] >= self.risk_threshold[r] and not self._run_fired[r]:
                     start = self._run_start[r] if self._run_start[r] is not None else self._last_time
@@ -250,9 +246,10 @@ class WindowDecider:
             idx = int(best[np.argmax(mean[best])])
         overruled = None
         label = self.class_names[idx]
-        if label in self._risk_index and label not in self._supported_in_window:
+        supported = self._supported_in_window
+        if supported is not None and label in self._risk_index and label not in supported:
             overruled = label
-            allowed = np.array([c not in self._risk_index or c in self._supported_in_window
+            allowed = np.array([c not in self._risk_index or c in supported
                                 for c in self.class_names])
             idx = int(np.flatnonzero(allowed)[np.argmax(posterior[allowed])])
         return Decision(label=self.class_names[idx], posterior=posterior.copy(),

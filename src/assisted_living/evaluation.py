@@ -39,7 +39,7 @@ from typing import Dict, List, Mapping, Optional, Sequence as SequenceType, Tupl
 import numpy as np
 
 from .features import FeatureExtractor
-from .preprocessing import MinMaxNormalizer, moving_average
+from .preprocessing import MinMaxNormalizer, moving_average, stream_breaks
 from .sequence_io import Sequence, atomic_write_text
 from .tracking import ListenerConfig
 
@@ -543,16 +543,6 @@ def markdown_table(methods: Mapping[str, Mapping[str, object]], title: str = "")
 # --------------------------------------------------------------------------------------
 # A fixed, trained model over a dataset (no retraining)
 
-def _stream_breaks(times, max_gap_s) -> List[Tuple[int, int]]:
-    """[start, end) frame ranges between stream breaks (time backwards, or a gap above
-    ``max_gap_s``), where StreamingRecognizer restarts its features and DBMM recursion."""
-    times = np.asarray(times, dtype=float)
-    step = np.diff(times)
-    cuts = np.flatnonzero((step < 0) | (step > max_gap_s)) + 1
-    bounds = np.concatenate([[0], cuts, [len(times)]]).astype(int)
-    return list(zip(bounds[:-1], bounds[1:]))
-
-
 def delivered_blocks(seq: Sequence, lost_timeout_s: float) -> List[Tuple[np.ndarray, bool]]:
     """What reaches classifica of ``seq`` online: ``[(frame indices, ends_lost)]``.
 
@@ -607,7 +597,7 @@ def model_stream(model, seq: Sequence, decider=None, base: Optional[SequenceType
     for frames, ends_lost in delivered_blocks(seq, lost_timeout_s):
         times = seq.times[frames]
         supported = [None] * len(frames)
-        for start, end in _stream_breaks(times, decider.max_gap_s):
+        for start, end in stream_breaks(times, decider.max_gap_s):
             idx = frames[start:end]
             feats = extractor.transform(seq.positions[idx], seq.valid[idx], seq.times[idx])
             base_probas = model.ensemble.base_predict_proba(model.normalizer.transform(feats))
@@ -620,10 +610,8 @@ def model_stream(model, seq: Sequence, decider=None, base: Optional[SequenceType
                     supported[n] = check.push(seq.positions[i], seq.valid[i], seq.times[i])
         for i, support in zip(frames, supported):
             events.extend(decider.update(seq.times[i], posteriors[i], support))
-        if ends_lost:
+        if ends_lost:  # the check restarts with the next block's first break
             events.extend(decider.lost(check.lost() if check is not None else frozenset()))
-            if check is not None:
-                check.reset()
     last = decider.flush()
     if last is not None:
         events.append(last)

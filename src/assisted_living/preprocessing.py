@@ -123,6 +123,18 @@ def _as_matrix(features, what: str) -> np.ndarray:
     return x
 
 
+def stream_breaks(times, max_gap_s: float, repeated_breaks: bool = False):
+    """[start, end) frame ranges between stream breaks: time going backwards (or standing
+    still, with ``repeated_breaks``) or a gap above ``max_gap_s``. StreamingRecognizer
+    restarts its features and DBMM recursion at the same places."""
+    times = np.asarray(times, dtype=float)
+    step = np.diff(times)
+    backwards = step <= 0 if repeated_breaks else step < 0
+    cuts = np.flatnonzero(backwards | (step > max_gap_s)) + 1
+    bounds = np.concatenate([[0], cuts, [len(times)]]).astype(int)
+    return list(zip(bounds[:-1], bounds[1:]))
+
+
 def resample(seq, rate_hz: float, max_gap_s: float = 1.0):
     """``seq`` at a steady ``rate_hz``: joints linearly interpolated between neighbouring
     frames (a joint is valid where both neighbours are), labels from the nearer frame.
@@ -138,11 +150,8 @@ def resample(seq, rate_hz: float, max_gap_s: float = 1.0):
     times = np.asarray(seq.times, dtype=float)
     if len(times) < 2:
         return dataclasses.replace(seq, rate_hz=float(rate_hz))
-    step = np.diff(times)
-    cuts = np.flatnonzero((step <= 0) | (step > max_gap_s)) + 1
-    bounds = np.concatenate([[0], cuts, [len(times)]]).astype(int)
     lower, upper, weight, out_times = [], [], [], []
-    for a, b in zip(bounds[:-1], bounds[1:]):
+    for a, b in stream_breaks(times, max_gap_s, repeated_breaks=True):
         t_new = times[a] + np.arange(int(np.floor((times[b - 1] - times[a]) * rate_hz + 1e-9)) + 1) / rate_hz
         i = np.clip(np.searchsorted(times[a:b], t_new, side="right") - 1, 0, b - a - 1) + a
         j = np.minimum(i + 1, b - 1)

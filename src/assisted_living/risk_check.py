@@ -121,6 +121,7 @@ class KinematicRiskCheck:
         does not look like the person's; None: the sensor frame (a static sensor). A switch
         between the two restarts the history."""
         positions = np.asarray(positions, dtype=float)
+        valid = np.asarray(valid, dtype=bool)
         if (sensor_pose is not None) != self._in_fixed_frame:
             self.reset()
             self._in_fixed_frame = sensor_pose is not None
@@ -128,12 +129,12 @@ class KinematicRiskCheck:
             rotation, translation = sensor_pose
             positions = positions @ np.asarray(rotation, dtype=float).T + np.asarray(translation, dtype=float)
         torso = positions[self._torso]
-        if bool(np.asarray(valid)[self._torso]) and np.isfinite(torso).all():
+        if valid[self._torso] and np.isfinite(torso).all():
             self._raw.append(torso)
             filtered = [_median_of_few([p[axis] for p in self._raw]) for axis in range(3)]
             feet = []
             for joint, raw in zip(self._feet, self._raw_feet):
-                if bool(np.asarray(valid)[joint]) and np.isfinite(positions[joint]).all():
+                if valid[joint] and np.isfinite(positions[joint]).all():
                     raw.append(float(positions[joint, 2]))
                     feet.append(_median_of_few(raw))
                 else:
@@ -141,7 +142,7 @@ class KinematicRiskCheck:
                     feet.append(np.nan)
             self._append((float(stamp), *filtered, *feet))
             body = positions[self._body]
-            body_z = body[np.asarray(valid, dtype=bool)[self._body] & np.isfinite(body).all(axis=1), 2]
+            body_z = body[valid[self._body] & np.isfinite(body).all(axis=1), 2]
             self._lying = len(body_z) >= self.lying_min_joints and \
                 float(body_z.max() - body_z.min()) <= self.lying_height_m
             self._last = self._evaluate(float(stamp))
