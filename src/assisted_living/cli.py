@@ -11,6 +11,7 @@ SUBCOMMANDS = {
     # name: (module, one-line help)
     "evaluate": ("assisted_living.cmd_evaluate", "cross-validate the classifiers on a dataset, or run a fixed model"),
     "train": ("assisted_living.cmd_train", "train an activity model on a dataset and write its directory"),
+    "cross-dataset": ("assisted_living.cmd_cross_dataset", "train a recipe without each real dataset, judge it on that dataset"),
     "benchmark": ("assisted_living.cmd_benchmark", "time features, streaming DBMM, model load and training"),
     "reactions": ("assisted_living.reaction", "check a reaction table, list the incident journal"),
     "synthesize": ("assisted_living.cmd_synthesize", "synthetic skeleton datasets and scenario streams"),

@@ -1,12 +1,14 @@
-"""`assisted-living train`: fit an activity model on a dataset and write its directory.
+"""`assisted-living train`: fit an activity model on a dataset or a recipe, write its directory.
 
+  assisted-living train --recipe config/training/default.yaml --out models/default
+  assisted-living train --recipe config/training/default.yaml --extra-data ~/data/ana --out models/ana
   assisted-living train --dataset project --data-dir recordings/ --out models/mine
   assisted-living train --dataset cad60 --classes 'still,talking on the phone,working on computer' \\
       --map 'still=standing still' --out artifacts/models/cad60-robot
 
 A model trained on a public dataset is derived from that data: keep it out of the
-repository (artifacts/ is git-ignored). The shipped default model is trained on synthetic
-data (issue 4).
+repository (artifacts/ is git-ignored). The shipped default model is trained by the
+recipe config/training/default.yaml (scripts/train_default_model).
 """
 import pathlib
 import sys
@@ -16,7 +18,14 @@ from . import datasets, evaluation
 
 
 def add_arguments(parser):
-    parser.add_argument("--dataset", required=True, choices=datasets.DATASETS)
+    parser.add_argument("--recipe", help="a training recipe (config/training/*.yaml): every "
+                        "setting of the training data comes from it")
+    parser.add_argument("--extra-data", help="with --recipe: a folder of your own .alseq "
+                        "recordings (skeleton_recorder), labelled with the recipe's classes, "
+                        "added to its training data")
+    parser.add_argument("--exclude-dataset", help="with --recipe: comma-separated real datasets "
+                        "of the recipe to leave out")
+    parser.add_argument("--dataset", choices=datasets.DATASETS)
     parser.add_argument("--data-dir", help="folder of the datasets, or of this dataset / the "
                         ".alseq files (project)")
     parser.add_argument("--out", required=True, help="model directory to write")
@@ -40,7 +49,55 @@ def add_arguments(parser):
     parser.add_argument("--quiet", action="store_true")
 
 
+def _run_recipe(args) -> int:
+    from . import recipe as recipes
+    started = time.time()
+    try:
+        recipe = recipes.load_recipe(args.recipe)
+        if args.exclude_dataset:
+            recipe = recipe.without([d.strip() for d in args.exclude_dataset.split(",") if d.strip()])
+        extra = datasets.load_project(args.extra_data, joints=recipe.joints) if args.extra_data else []
+        seqs = recipes.training_sequences(recipe, args.data_dir, extra=extra, progress=not args.quiet)
+        model = recipes.train(recipe, seqs, progress=not args.quiet,
+                              description=args.description or None)
+        model.manifest["training_time_s"] = time.time() - started
+        model.manifest["training_data"]["data_dir"] = str(datasets.data_root(args.data_dir))
+        if args.exclude_dataset:
+            model.manifest["training_data"]["excluded"] = args.exclude_dataset
+        if args.extra_data:
+            model.manifest["training_data"]["extra_data"] = str(args.extra_data)
+        out = model.save(pathlib.Path(args.out))
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"train: {exc}", file=sys.stderr)
+        return 1
+    _report(model, out)
+    return 0
+
+
+def _report(model, out) -> None:
+    metrics = model.manifest["training_metrics"]
+    print(f"wrote {out}: {len(model.classes)} classes {model.classes}, risk {model.risk_classes}, "
+          f"{model.extractor().n_features} {model.feature_set} features ({model.joint_model}), "
+          f"initial weights " + ", ".join(f"{n} {w:.3f}" for n, w in
+                                          zip(model.ensemble.base_names_, model.initial_weights)))
+    print(f"training frames {model.manifest['training_data']['frames']}, DBMM accuracy on them "
+          f"{100 * metrics['DBMM_frame_accuracy']:.2f}% (optimistic), "
+          f"{model.manifest['training_time_s']:.1f} s")
+
+
 def run(args) -> int:
+    if args.recipe:
+        if args.dataset or args.map or args.classes:
+            print("train: --recipe gives the datasets, maps and classes; drop --dataset, --map "
+                  "and --classes", file=sys.stderr)
+            return 2
+        return _run_recipe(args)
+    if args.extra_data or args.exclude_dataset:
+        print("train: --extra-data and --exclude-dataset need --recipe", file=sys.stderr)
+        return 2
+    if not args.dataset:
+        print("train: give --recipe or --dataset", file=sys.stderr)
+        return 2
     from .cmd_evaluate import _relabel, requested_classes, with_labels_among
     from .model import ActivityModel
     started = time.time()
@@ -69,12 +126,5 @@ def run(args) -> int:
     except (FileNotFoundError, ValueError) as exc:
         print(f"train: {exc}", file=sys.stderr)
         return 1
-    metrics = model.manifest["training_metrics"]
-    print(f"wrote {out}: {len(model.classes)} classes {model.classes}, risk {model.risk_classes}, "
-          f"{model.extractor().n_features} {model.feature_set} features ({model.joint_model}), "
-          f"initial weights " + ", ".join(f"{n} {w:.3f}" for n, w in
-                                          zip(model.ensemble.base_names_, model.initial_weights)))
-    print(f"training frames {model.manifest['training_data']['frames']}, DBMM accuracy on them "
-          f"{100 * metrics['DBMM_frame_accuracy']:.2f}% (optimistic), "
-          f"{model.manifest['training_time_s']:.1f} s")
+    _report(model, out)
     return 0

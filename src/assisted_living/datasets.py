@@ -46,7 +46,9 @@ from .sequence_io import Sequence, SequenceFormatError, iter_sequence_files, rea
 from .skeleton import KINECT20, KINECT20_TO_OPENNI15_INDEX, OPENNI15
 
 DATA_ENV = "ASSISTED_LIVING_DATA"
-DATASETS = ("cad60", "utkinect", "msr_action3d", "project")
+DATASETS = ("cad60", "utkinect", "msr_action3d", "florence3d", "project")
+REAL_DATASETS = DATASETS[:-1]
+"""The public datasets (``project`` is the user's own recordings and the synthesiser's)."""
 
 
 class DatasetError(SequenceFormatError):
@@ -87,6 +89,8 @@ def _looks_like(name: str, folder: pathlib.Path) -> bool:
         return (folder / "labels_all_subjects.csv").is_file()
     if name == "msr_action3d":
         return (folder / "real_world_skeleton3D").is_dir() or (folder / "screen_skeleton_20joints").is_dir()
+    if name == "florence3d":
+        return any(folder.glob("a0?_s*_id*.txt"))
     if name == "project":
         return True
     raise ValueError(f"unknown dataset {name!r}; known: {', '.join(DATASETS)}")
@@ -551,6 +555,99 @@ def load_msr_action3d(data_dir=None, joints: int = 20, version: str = "real_worl
 
 
 # --------------------------------------------------------------------------------------
+# Florence 3D Actions
+
+FLORENCE_ACTIONS = ("wave", "drink from a bottle", "answer phone", "clap", "tight lace",
+                    "sit down", "stand up", "read watch", "bow")
+"""Actions a01..a09."""
+FLORENCE_RATE_HZ = 5.75
+"""Estimated skeleton rate (the files give none): the peak vertical torso speed of sitting
+down and of standing up, per frame in Florence and per second in UTKinect, give 5.0 and
+6.5 Hz; their mean (:func:`estimate_florence_rate`, docs/results.md)."""
+_FLORENCE_NAME = re.compile(r"a(\d\d)_s(\d+)_id(\d+)\.txt")
+
+
+def read_florence_file(path) -> np.ndarray:
+    """One Florence 3D file: positions (T, 15, 3) in project metres.
+
+    15 rows per frame of ``x y z`` millimetres, in the OpenNI-15 order of
+    :data:`assisted_living.skeleton.OPENNI15`; x to the sensor's left, y up, z depth (the
+    Kinect SDK's axes, inferred from the data; the dataset README says how), so
+    ``(z, x, y) / 1000`` as for UTKinect. The names are anatomical (the phone and the
+    bottle are held in the ``right`` hand, and the ``left`` shoulder lies on the sensor's
+    right). The row count must be a multiple of 15.
+    """
+    path = pathlib.Path(path)
+    rows, line_numbers = _read_numeric_rows(path, 3)
+    n_joints = OPENNI15.n_joints
+    if len(rows) % n_joints:
+        raise DatasetError(path, line_numbers[-1], f"{len(rows)} rows is not a multiple of "
+                           f"{n_joints} joints (truncated file?)")
+    if not np.all(np.isfinite(rows)):
+        bad = int(np.flatnonzero(~np.isfinite(rows).all(axis=1))[0])
+        raise DatasetError(path, line_numbers[bad], "value is not finite")
+    native = rows.reshape(-1, n_joints, 3) / 1000.0
+    return np.stack([native[..., 2], native[..., 0], native[..., 1]], axis=-1)
+
+
+def load_florence3d(data_dir=None, joints: int = 15, rate_hz: float = FLORENCE_RATE_HZ,
+                    subjects: Optional[Iterable[str]] = None) -> List[Sequence]:
+    """The 215 Florence 3D Actions clips, one Sequence each, stamped at ``rate_hz``
+    (default the estimated :data:`FLORENCE_RATE_HZ`). ``subject`` is ``sN``;
+    ``extra['recording']`` is the file name without ``.txt``. 15 joints only."""
+    if joints != 15:
+        raise ValueError("Florence 3D has the 15 OpenNI joints only (joints=15)")
+    folder = dataset_dir("florence3d", data_dir)
+    wanted = set(subjects) if subjects is not None else None
+    sequences = []
+    for path in sorted(folder.glob("a*_s*_id*.txt")):
+        match = _FLORENCE_NAME.fullmatch(path.name)
+        if match is None:
+            continue
+        action, subject, sample = (int(v) for v in match.groups())
+        if not 1 <= action <= len(FLORENCE_ACTIONS):
+            raise DatasetError(path, 1, f"unknown action number {action}")
+        if wanted is not None and f"s{subject}" not in wanted:
+            continue
+        positions = read_florence_file(path)
+        sequences.append(Sequence.from_sensor_positions(
+            positions, times=np.arange(len(positions)) / float(rate_hz),
+            subject=f"s{subject}", activity=FLORENCE_ACTIONS[action - 1],
+            joint_model=OPENNI15.name, rate_hz=float(rate_hz), source=f"Florence 3D {path.name}",
+            extra={"recording": path.stem, "dataset": "florence3d"}))
+    if not sequences:
+        raise ValueError(f"no Florence 3D clip under {folder} matches subjects={subjects}")
+    return sequences
+
+
+def peak_torso_speed(seq: Sequence, direction: float = -1.0) -> float:
+    """The largest vertical torso speed of ``seq`` downwards (``direction`` -1) or upwards
+    (+1), by its time stamps (m per stamp unit)."""
+    z = seq.positions[:, seq.model.torso_index, 2]
+    return float(np.max(direction * np.diff(z) / np.diff(seq.times)))
+
+
+FLORENCE_UTKINECT_SHARED = (("sit down", "sitDown", -1.0), ("stand up", "standUp", 1.0))
+"""The actions both datasets hold, and the direction the torso moves in them."""
+
+
+def estimate_florence_rate(data_dir=None) -> Dict[str, object]:
+    """The Florence skeleton rate from the two actions it shares with UTKinect, which is
+    time-stamped: the median peak vertical torso speed of sitting down (downwards) and of
+    standing up (upwards) is measured per frame in Florence (loaded at 1 Hz, so a second
+    is a frame) and per second in UTKinect; each ratio estimates the rate, and
+    ``rate_hz`` is their mean. Peak speeds do not depend on how tightly a clip is cut."""
+    flo = load_florence3d(data_dir, rate_hz=1.0)
+    utk = load_utkinect(data_dir, joints=15)
+    per_action = {}
+    for f_name, u_name, direction in FLORENCE_UTKINECT_SHARED:
+        per_frame = np.median([peak_torso_speed(s, direction) for s in flo if s.activity == f_name])
+        per_second = np.median([peak_torso_speed(s, direction) for s in utk if s.activity == u_name])
+        per_action[f_name] = float(per_second / per_frame)
+    return {"per_action_hz": per_action, "rate_hz": float(np.mean(list(per_action.values())))}
+
+
+# --------------------------------------------------------------------------------------
 # The project's own format and the dispatcher
 
 def load_project(data_dir, joints: Optional[int] = None) -> List[Sequence]:
@@ -597,6 +694,8 @@ def load_dataset(name: str, data_dir=None, joints: Optional[int] = None, **optio
         return load_cad60(data_dir, joints=joints or 15, **options)
     if name == "msr_action3d":
         return load_msr_action3d(data_dir, joints=joints or 20, **options)
+    if name == "florence3d":
+        return load_florence3d(data_dir, joints=joints or 15, **options)
     if name == "project":
         return load_project(data_dir, joints=joints, **options)
     raise ValueError(f"unknown dataset {name!r}; known: {', '.join(DATASETS)}")

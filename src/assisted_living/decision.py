@@ -36,6 +36,8 @@ Rules, all in :meth:`WindowDecider.update`:
    supported at the frame it fires; a window decision of r needs r supported at some frame
    of the window, else the window decides the best class that is supported, and the
    decision's ``overruled`` names r. ``supported=None`` means every class is.
+   :meth:`WindowDecider.evidence_posterior` applies the same evidence to each frame's
+   posterior, which the recogniser reports (classifica's ``activity_posterior``).
 
 5. **Lost person.** ``lost(supported)`` when the tracker loses the person: a risk class
    with kinematic evidence at the loss (a fast descent: a falling person often leaves the
@@ -152,6 +154,21 @@ class WindowDecider:
     @property
     def frames_in_window(self) -> int:
         return self._frames
+
+    def evidence_posterior(self, posterior, supported=None) -> np.ndarray:
+        """The posterior given the kinematic evidence: each risk class not in ``supported``
+        gets probability 0 and the rest is renormalised, so a per-frame posterior never
+        names a risk the body does not show (the rule 4 of window decisions, per frame).
+        ``supported=None`` (no check) returns the posterior unchanged."""
+        posterior = np.asarray(posterior, dtype=float)
+        if supported is None:
+            return posterior
+        out = posterior.copy()
+        for r, i in self._risk_index.items():
+            if r not in supported:
+                out[i] = 0.0
+        total = out.sum()
+        return out / total if total > 0 else posterior
 
     def update(self, timestamp: float, posterior, supported=None) -> List[Union[Decision, Discontinuity]]:
         """Add one frame; returns what it triggered, in order (usually nothing).

@@ -49,6 +49,7 @@ METHODS = ("NBC", "SVM", "kNN", "AV", "DBMM")
 BASE_METHODS = ("NBC", "SVM", "kNN")
 PROTOCOLS = ("new-person", "loso", "cross-subject", "cross-subject-all")
 DEFAULT_PROTOCOL = {"cad60": "new-person", "project": "new-person", "utkinect": "loso",
+                    "florence3d": "new-person",
                     "msr_action3d": "cross-subject"}
 THESIS_WINDOW_S = 10 / 30.0
 """t_w = 10 frames at 30 fps (section 3.2)."""
@@ -610,6 +611,7 @@ def model_stream(model, seq: Sequence, decider=None, base: Optional[SequenceType
                     supported[n] = check.push(seq.positions[i], seq.valid[i], seq.times[i])
         for i, support in zip(frames, supported):
             events.extend(decider.update(seq.times[i], posteriors[i], support))
+            posteriors[i] = decider.evidence_posterior(posteriors[i], support)
         if ends_lost:  # the check restarts with the next block's first break
             events.extend(decider.lost(check.lost() if check is not None else frozenset()))
     last = decider.flush()
@@ -633,14 +635,16 @@ def _duration_s(seq: Sequence) -> float:
 def evaluate_model(model, sequences: SequenceType[Sequence], label_map: Mapping[str, str],
                    progress: bool = True, base: Optional[SequenceType[str]] = None,
                    kinematic_check: Optional[Mapping[str, float]] = {}) -> Dict[str, object]:
-    """Run a trained ``model`` unchanged over ``sequences`` (issue 4, "Evaluating a fixed model").
+    """Run a trained ``model`` unchanged over ``sequences``, as the robot would.
 
     ``label_map`` maps dataset labels to model classes (empty: labels that are model
     classes map to themselves). Frames whose label is not mapped are not scored; they,
     like every frame, count for false alarms. Returns the results.json content (method
     ``model``): frame metrics, ``sequence_accuracy`` (argmax of the final posterior),
     ``window_accuracy`` (each decision of the window rule against the majority mapped
-    label of its frames; early risk decisions excluded), per class; and for each risk
+    label of its frames; early risk decisions excluded), ``sequence_accuracy_majority``
+    (the majority of the sequence's scored frames: right for clips labelled as a whole),
+    per class; and for each risk
     class ``false_alarms`` and ``false_alarms_per_hour`` over ``hours_scanned`` (all
     frames): a decision of the risk class at a frame whose true label is not that class.
     An early decision and the window decision after it in the same window count once.
@@ -657,6 +661,7 @@ def evaluate_model(model, sequences: SequenceType[Sequence], label_map: Mapping[
         raise ValueError(f"--map targets {bad} are not classes of the model {classes}")
     lookup = {c: i for i, c in enumerate(classes)}
     y_true, y_pred, s_true, s_pred, w_true, w_pred = [], [], [], [], [], []
+    s_majority = []
     risk = list(model.risk_classes)
     false_alarms = {r: 0 for r in risk}
     alarm_examples: Dict[str, List[str]] = {r: [] for r in risk}
@@ -679,6 +684,8 @@ def evaluate_model(model, sequences: SequenceType[Sequence], label_map: Mapping[
         if seq_class >= 0:
             s_true.append(seq_class)
             s_pred.append(int(posteriors[-1].argmax()))
+            frame_classes = posteriors.argmax(axis=1)[scored]
+            s_majority.append(int(np.bincount(frame_classes, minlength=len(classes)).argmax()))
         early_windows: Dict[str, List[Tuple[float, float]]] = {r: [] for r in risk}
         for event in events:
             if not hasattr(event, "label"):
@@ -710,11 +717,15 @@ def evaluate_model(model, sequences: SequenceType[Sequence], label_map: Mapping[
                               np.concatenate(y_pred) if y_pred else [], classes, s_true, s_pred)
     metrics["window_accuracy"] = float(np.mean(np.array(w_true) == np.array(w_pred))) if w_true else None
     metrics["windows"] = len(w_true)
+    metrics["sequence_accuracy_majority"] = \
+        float(np.mean(np.array(s_true) == np.array(s_majority))) if s_true else None
     for i, c in enumerate(classes):
         seq_mask = np.array(s_true) == i
         win_mask = np.array(w_true) == i
         metrics["per_class"][c]["sequence_accuracy"] = \
             float(np.mean(np.array(s_pred)[seq_mask] == i)) if seq_mask.any() else None
+        metrics["per_class"][c]["sequence_accuracy_majority"] = \
+            float(np.mean(np.array(s_majority)[seq_mask] == i)) if seq_mask.any() else None
         metrics["per_class"][c]["sequences"] = int(seq_mask.sum())
         metrics["per_class"][c]["window_accuracy"] = \
             float(np.mean(np.array(w_pred)[win_mask] == i)) if win_mask.any() else None

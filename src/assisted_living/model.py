@@ -127,7 +127,8 @@ class ActivityModel:
             classes: Optional[SequenceType[str]] = None,
             risk_classes: Optional[SequenceType[str]] = None, calibrate: bool = True,
             memory: int = 5, smooth_span: int = 1, decision_params=None,
-            description: str = "", progress: bool = False, **ensemble_params) -> "ActivityModel":
+            description: str = "", progress: bool = False, frame_stride: int = 1,
+            max_class_frames: Optional[int] = None, **ensemble_params) -> "ActivityModel":
         """Train on ``sequences`` (frame labels ``seq.labels``; frames whose label is not in
         ``classes``, default every label, are left out).
 
@@ -137,7 +138,14 @@ class ActivityModel:
         recogniser sees them (the thesis smoothed offline data only). ``risk_classes``
         default: the thesis's risk activities that are among the classes. The calibration
         folds inside the training data never split a subject (``seq.subject``).
+        ``frame_stride`` k trains on every k-th frame of each sequence (features are still
+        computed over all its frames): neighbouring frames are nearly identical, so this
+        cuts training time and the kNN memory at little cost in accuracy.
+        ``max_class_frames``: a class with more training frames than this keeps that many,
+        evenly spaced over its frames in sequence order (no class swamps the others).
         """
+        if not (isinstance(frame_stride, int) and frame_stride >= 1):
+            raise ValueError(f"frame_stride must be an integer >= 1, not {frame_stride!r}")
         from tqdm import tqdm
         if not sequences:
             raise ValueError("no training sequences")
@@ -156,9 +164,12 @@ class ActivityModel:
             if smooth_span > 1:
                 feats = moving_average(feats, span=smooth_span)
             keep = np.isin(seq.labels.astype(str), classes)
+            keep &= np.arange(len(keep)) % frame_stride == 0
             xs.append(feats[keep])
             ys.append(seq.labels.astype(str)[keep])
             groups.append(np.full(int(keep.sum()), subjects.index(seq.subject)))
+        if max_class_frames is not None:
+            xs, ys, groups = _cap_class_frames(xs, ys, groups, int(max_class_frames))
         x = np.concatenate(xs)
         y = np.concatenate(ys)
         if len(x) == 0:
@@ -168,6 +179,10 @@ class ActivityModel:
             raise ValueError(f"no training frame of the classes {missing}")
         normalizer = MinMaxNormalizer().fit(x)
         ensemble = DBMMEnsemble(calibrate=calibrate, memory=memory, **ensemble_params)
+        if progress:
+            print(f"fitting the DBMM's {', '.join(ensemble.base)} on {len(x)} frames of "
+                  f"{len(subjects)} subjects ({ensemble.cv} calibration folds)", file=sys.stderr,
+                  flush=True)
         ensemble.fit(normalizer.transform(x), y.astype(object),
                      groups=np.concatenate(groups) if len(subjects) > 1 else None)
         if risk_classes is None:
@@ -323,11 +338,29 @@ class ActivityModel:
         return model
 
 
+def _cap_class_frames(xs, ys, groups, cap: int):
+    """Per-sequence arrays with each class thinned to at most ``cap`` frames overall,
+    evenly spaced over the class's frames in order (deterministic)."""
+    labels = np.concatenate(ys)
+    keep = np.ones(len(labels), dtype=bool)
+    for c in np.unique(labels):
+        rows = np.flatnonzero(labels == c)
+        if len(rows) > cap:
+            chosen = np.zeros(len(rows), dtype=bool)
+            chosen[np.round(np.linspace(0, len(rows) - 1, cap)).astype(int)] = True
+            keep[rows[~chosen]] = False
+    bounds = np.cumsum([0] + [len(y) for y in ys])
+    parts = [keep[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
+    return ([x[k] for x, k in zip(xs, parts)], [y[k] for y, k in zip(ys, parts)],
+            [g[k] for g, k in zip(groups, parts)])
+
+
 class StreamingRecognizer:
     """Per-frame recognition with a model: features, normaliser, base classifiers, DBMM
     filter and the window decision rule, in that order (no moving average: online).
 
-    ``push(positions (J, 3), valid (J,), stamp) -> posterior (C,)`` in ``classes`` order;
+    ``push(positions (J, 3), valid (J,), stamp) -> posterior (C,)`` in ``classes`` order
+    (the DBMM's, given the kinematic evidence: WindowDecider.evidence_posterior);
     the decisions and discontinuities the frame triggered are in ``last_events``. A time
     stamp going backwards or jumping by more than the decider's ``max_gap_s`` restarts
     the features and the DBMM recursion before the frame is used (the decider reports the
@@ -385,8 +418,8 @@ class StreamingRecognizer:
             self.risk_check.push(positions, valid, stamp, sensor_pose)
         self.last_events = self.decider.update(stamp, posterior, supported)
         self._last_stamp = stamp
-        self.posterior = posterior
-        return posterior
+        self.posterior = self.decider.evidence_posterior(posterior, supported)
+        return self.posterior
 
     def lost(self) -> list:
         """The tracker lost the person: the risk decisions that implies (a fall in

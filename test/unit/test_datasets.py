@@ -260,3 +260,71 @@ def test_utkinect_recordings_hold_the_segments():
         np.testing.assert_array_equal(rec.positions[rows], seg.positions)
     assert rec.labels[0] == datasets.UTKINECT_UNLABELLED  # frame 190, before 'walk' at 252
     assert set(rec.labels) == set(datasets.UTKINECT_ACTIONS) | {datasets.UTKINECT_UNLABELLED}
+
+
+# ---------------------------------------------------------------- Florence 3D, real data
+
+def test_florence3d_axes_sides_and_rate():
+    folder = require_dataset("florence3d")
+    seqs = datasets.load_florence3d(folder)
+    assert len(seqs) == 215
+    assert {s.activity for s in seqs} == set(datasets.FLORENCE_ACTIONS)
+    assert {s.subject for s in seqs} == {f"s{i}" for i in range(1, 11)}
+    seq = seqs[0]
+    assert seq.joint_model == "openni15" and seq.rate_hz == datasets.FLORENCE_RATE_HZ
+    np.testing.assert_allclose(np.diff(seq.times), 1.0 / datasets.FLORENCE_RATE_HZ)
+    pos = np.concatenate([s.positions for s in seqs])
+    head, foot = OPENNI15.index("head"), OPENNI15.index("left_foot")
+    assert np.median(pos[:, head, 2] - pos[:, foot, 2]) > 1.2        # z up
+    assert 2.0 < np.median(pos[:, 0, 0]) < 4.0                        # x is depth, metres
+    ls, rs = OPENNI15.index("left_shoulder"), OPENNI15.index("right_shoulder")
+    assert np.median(pos[:, ls, 1] - pos[:, rs, 1]) < 0              # facing the sensor
+    # the phone is answered with the right hand by most subjects (anatomical names)
+    phone = [s for s in seqs if s.activity == "answer phone"]
+    lh, rh = OPENNI15.index("left_hand"), OPENNI15.index("right_hand")
+    right_up = [np.max(s.positions[:, rh, 2]) > np.max(s.positions[:, lh, 2]) for s in phone]
+    assert np.mean(right_up) > 0.7
+
+
+def test_florence3d_rate_estimate_matches_the_constant():
+    require_dataset("florence3d")
+    require_dataset("utkinect")
+    estimate = datasets.estimate_florence_rate()
+    assert set(estimate["per_action_hz"]) == {"sit down", "stand up"}
+    assert all(2.0 < r < 15.0 for r in estimate["per_action_hz"].values())
+    assert abs(estimate["rate_hz"] - datasets.FLORENCE_RATE_HZ) < 0.05
+
+
+def test_florence3d_corrupt_file(tmp_path):
+    (tmp_path / "a01_s1_id1.txt").write_text("1 2 3\n" * 14)
+    with pytest.raises(DatasetError, match="multiple of 15"):
+        datasets.load_florence3d(tmp_path)
+    (tmp_path / "a01_s1_id1.txt").write_text("1 2 3\n" * 14 + "1 2\n")
+    with pytest.raises(DatasetError, match=r"a01_s1_id1.txt:15: 2 values"):
+        datasets.load_florence3d(tmp_path)
+
+
+@pytest.mark.parametrize("name, options", [("cad60", {}), ("utkinect", {"joints": 15}),
+                                           ("florence3d", {}),
+                                           ("msr_action3d", {"joints": 15, "action_set": "AS1"})])
+def test_bone_lengths_are_human(name, options):
+    """Every loader's skeleton has adult proportions (median over its frames): a wrong
+    unit, axis or joint order shows here first. Ranges wide enough for every tracker's
+    joint placement (NiTE, Kinect SDK) and for children-free adult populations."""
+    require_dataset(name)
+    seqs = datasets.load_dataset(name, **options)
+    pos = np.concatenate([s.positions for s in seqs])
+    valid = np.concatenate([s.valid for s in seqs]).all(axis=1)
+    pos = pos[valid]
+
+    def bone(a, b):
+        return float(np.median(np.linalg.norm(pos[:, OPENNI15.index(a)] - pos[:, OPENNI15.index(b)], axis=-1)))
+
+    thigh = (bone("left_hip", "left_knee") + bone("right_hip", "right_knee")) / 2
+    shin = (bone("left_knee", "left_foot") + bone("right_knee", "right_foot")) / 2
+    shoulders = bone("left_shoulder", "right_shoulder")
+    upper_arm = (bone("left_shoulder", "left_elbow") + bone("right_shoulder", "right_elbow")) / 2
+    assert 0.30 <= thigh <= 0.55, thigh
+    assert 0.30 <= shin <= 0.50, shin
+    assert 0.25 <= shoulders <= 0.45, shoulders
+    assert 0.20 <= upper_arm <= 0.38, upper_arm

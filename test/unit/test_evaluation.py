@@ -278,16 +278,15 @@ def test_detection_latency_and_tracking_loss(risk_model):
     assert row["tracking_lost_after_s"] == pytest.approx(1 / 30.0)
 
 
-def test_report_issue4_tables(tmp_path, risk_model):
-    from assisted_living import report_issue4
+def test_model_report_tables(tmp_path, risk_model):
+    from assisted_living import model_report
     seq = _stand_then_jump(60)
     res = evaluation.evaluate_model(risk_model, [seq], {}, progress=False)
     for check in ("on", "off"):
-        for name in ("heldout", "cad60"):
-            evaluation.write_results(tmp_path / check / name, res)
-    heldout = report_issue4.heldout_table(tmp_path)
+        evaluation.write_results(tmp_path / check / "heldout", res)
+    heldout = model_report.heldout_table(tmp_path)
     acc = f"{100 * res['methods']['model']['accuracy']:.2f}%"
     assert heldout.count(acc) == 2 and "| true \\ predicted |" in heldout
-    alarms = report_issue4.false_alarm_table(tmp_path)
-    assert "| on | CAD-60 |" in alarms and "UTKinect" not in alarms   # absent sets left out
-    assert report_issue4.main([]) == 2
+    alarms = model_report.false_alarm_table(tmp_path)
+    assert "| on | held-out synthetic people" in alarms and "| off | **all** |" in alarms
+    assert model_report.main([]) == 2

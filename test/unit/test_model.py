@@ -146,10 +146,25 @@ def test_pickled_arrays_are_never_loaded(trained, tmp_path):
 
 def test_streaming_recognizer_matches_batch(trained):
     seq = synthetic_sequence("jumping", "s9", n_frames=60, seed=3)
+    raw = StreamingRecognizer(trained, kinematic_check=None)
+    dbmm = np.array([raw.push(p, v, t) for p, v, t in zip(seq.positions, seq.valid, seq.times)])
+    np.testing.assert_allclose(dbmm, trained.posteriors(seq), atol=1e-12)
+    # with the kinematic check, the reported posterior is the DBMM's given the evidence:
+    # a risk class the body does not show is 0, the others keep their ratios
     recognizer = StreamingRecognizer(trained)
-    streamed = np.array([recognizer.push(p, v, t) for p, v, t in zip(seq.positions, seq.valid, seq.times)])
-    np.testing.assert_allclose(streamed, trained.posteriors(seq), atol=1e-12)
+    streamed, supports = [], []
+    for p, v, t in zip(seq.positions, seq.valid, seq.times):
+        streamed.append(recognizer.push(p, v, t))
+        supports.append(recognizer.risk_check._last)
+    streamed = np.array(streamed)
     assert np.allclose(streamed.sum(axis=1), 1.0)
+    for risk in trained.risk_classes:
+        k = trained.classes.index(risk)
+        unsupported = np.array([risk not in s for s in supports])
+        assert unsupported.any()
+        np.testing.assert_array_equal(streamed[unsupported, k], 0.0)
+        np.testing.assert_allclose(streamed[~unsupported, k] / streamed[~unsupported].max(axis=1),
+                                   dbmm[~unsupported, k] / dbmm[~unsupported].max(axis=1))
     recognizer.reset()
     again = np.array([recognizer.push(p, v, t) for p, v, t in zip(seq.positions, seq.valid, seq.times)])
     np.testing.assert_array_equal(again, streamed)

@@ -1,10 +1,10 @@
-"""Markdown tables of the issue-4 figures written by scripts/measure_default_model.
+"""Markdown tables of a model's figures written by scripts/measure_default_model.
 
-  python3 -m assisted_living.report_issue4 OUT_DIR
+  python3 -m assisted_living.model_report OUT_DIR
 
 OUT_DIR holds ``on/`` and ``off/`` (kinematic check on and off), each with the
-``results.json`` of ``heldout``, ``cad60``, ``utk``, ``msr`` and the ``detection.json`` of
-``detection``; a missing one is left out of the tables.
+``results.json`` of ``heldout`` and the ``detection.json`` of ``detection``, and
+``cross-dataset/report.md`` (assisted-living cross-dataset); a missing one is left out.
 """
 import json
 import pathlib
@@ -12,12 +12,7 @@ import sys
 
 from .evaluation import confusion_markdown
 
-SIM_TO_REAL = (("cad60", "CAD-60 still -> standing still", "standing still"),
-               ("cad60", "CAD-60 talking on the phone", "talking on the phone"),
-               ("cad60", "CAD-60 working on computer", "working on computer"),
-               ("utk", "UTKinect walk -> walking", "walking"),
-               ("utk", "UTKinect sitDown -> sitting down", "sitting down"))
-REAL = (("cad60", "CAD-60"), ("utk", "UTKinect"), ("msr", "MSR-Action3D"))
+SCANNED = (("heldout", "held-out synthetic people (daily activities, fall confounders)"),)
 RISKS = ("falling down", "running", "jumping")
 
 
@@ -53,25 +48,12 @@ def heldout_table(out: pathlib.Path) -> str:
     return "\n".join(lines) + "\n" + details
 
 
-def sim_to_real_table(out: pathlib.Path) -> str:
-    lines = ["| real class -> model class | frame recall | sequences right (final posterior) | "
-             "5 s windows right |", "|---|---|---|---|"]
-    for key, title, cls in SIM_TO_REAL:
-        res = _load(out / "on" / key / "results.json")
-        if res is None:
-            continue
-        v = res["methods"]["model"]["per_class"][cls]
-        lines.append(f"| {title} | {_pct(v['recall'])} | {_count(v['sequence_accuracy'], v['sequences'])} | "
-                     f"{_count(v['window_accuracy'], v['windows'])} |")
-    return "\n".join(lines)
-
-
 def false_alarm_table(out: pathlib.Path) -> str:
     lines = ["| kinematic check | dataset | hours | " + " | ".join(RISKS) + " |",
              "|---|---|---|" + "---|" * len(RISKS)]
     for check in ("on", "off"):
         hours, counts = 0.0, {r: 0 for r in RISKS}
-        for key, title in REAL:
+        for key, title in SCANNED:
             res = _load(out / check / key / "results.json")
             if res is None:
                 continue
@@ -114,10 +96,13 @@ def main(argv=None) -> int:
         return 2
     out = pathlib.Path(args[0])
     for title, table in (("Held-out synthetic subjects", heldout_table(out)),
-                         ("Sim-to-real (kinematic check on)", sim_to_real_table(out)),
-                         ("False alarms on real daily life", false_alarm_table(out)),
+                         ("False alarms on held-out synthetic people", false_alarm_table(out)),
                          ("Fall detection on held-out synthetic streams", detection_table(out))):
         print(f"### {title}\n\n{table}\n")
+    cross = out / "cross-dataset" / "report.md"
+    if cross.exists():
+        print("### The recipe on real people it has not seen\n")
+        print(cross.read_text().replace("## ", "#### "))
     return 0
 
 
