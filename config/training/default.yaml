@@ -5,8 +5,9 @@
 # for research use.
 description: >-
   real people wherever a public dataset has the activity (CAD-60, UTKinect-Action3D,
-  Florence 3D, MSR-Action3D), synthetic people only for what none has (falls, runs, jumps
-  and the floor-level fall confounders)
+  Florence 3D, MSR-Action3D), with two augmented copies of each real sequence; synthetic
+  people only for what none has (falls, runs, jumps and the floor-level fall confounders);
+  `other` = real bends to the floor and the synthetic confounders
 classes: [walking, standing still, working on computer, talking on the phone, sitting down,
           jumping, falling down, running, other]
 joints: 15            # the 15 OpenNI joints openni_tracker publishes; 20-joint sets are mapped
@@ -16,6 +17,13 @@ frame_stride: 2       # train on every 2nd frame (features use all frames)
 seed: 1               # kNN subset and everything random in training
 knn_max_samples: 3000 # bounds kNN's memory and per-frame cost online
 max_class_frames: 4000 # no class swamps the others (after the stride)
+
+augment:              # augmented copies of every real sequence (assisted_living.augment)
+  copies: 2
+  heading_deg: 60.0
+  tilt_deg: 10.0
+  scale: [0.9, 1.1]
+  mirror: true
 
 datasets:
   cad60:
@@ -28,13 +36,11 @@ datasets:
       walk: walking
       carry: walking      # walking while carrying a box: the legs and torso walk
       sitDown: sitting down
-      standUp: other
       pickUp: other       # a real bend to the floor: a hard negative for falls
   florence3d:
     map:
       sit down: sitting down
       answer phone: talking on the phone
-      stand up: other
       bow: other          # hard negatives for falls: the torso goes down and forward
       tight lace: other
   msr_action3d:

@@ -27,6 +27,11 @@ def add_arguments(parser):
                         "real dataset of the recipe)")
     parser.add_argument("--pooled-new-person", action="store_true",
                         help="also all real datasets pooled, one person left out at a time")
+    parser.add_argument("--max-people", type=int,
+                        help="with --pooled-new-person: a seeded random sample of this many people "
+                             "(default: every person; about 2.5 min of 2 cores each)")
+    parser.add_argument("--adaptation-people", type=int,
+                        help="with --adaptation: the first this many people (default: all)")
     parser.add_argument("--adaptation", metavar="DATASET",
                         help="also adapting to one person: for each person of DATASET (one with "
                              "two takes per person, e.g. utkinect), the recipe without them "
@@ -112,6 +117,10 @@ def run(args) -> int:
     if args.pooled_new_person:
         real = [s for name in recipe.training_dataset_names() for s in loaded[name]]
         folds = cross_dataset.pooled_new_person_folds(real)
+        if args.max_people is not None and args.max_people < len(folds):
+            keep = np.sort(np.random.default_rng(recipe.seed).choice(len(folds), args.max_people,
+                                                                     replace=False))
+            folds = [folds[i] for i in keep]
         _log(args, f"pooled new-person: {len(folds)} people")
         jobs = []
         for person, train, test in folds:
@@ -123,10 +132,12 @@ def run(args) -> int:
             jobs.append((recipe, kept, [real[i] for i in test], _kinematic(args), person))
         people = _run_folds(args, jobs)
         pooled = _pool(people, recipe.classes, risk)
-        report["pooled_new_person"] = {"people": {p["name"]: p for p in people}, "pooled": pooled}
+        report["pooled_new_person"] = {"people": {p["name"]: p for p in people}, "pooled": pooled,
+                                       "of_people": len(cross_dataset.pooled_new_person_folds(real))}
         _write(out, report)
         tables += ["\n## Pooled new person (all real datasets, one person left out)\n",
-                   cross_dataset.markdown_table({"every person once": pooled}, recipe.classes, risk)]
+                   cross_dataset.markdown_table({f"{len(people)} people, each once": pooled},
+                                                recipe.classes, risk)]
     if args.adaptation:
         rows = _adaptation(args, recipe, loaded, args.adaptation)
         report["adaptation"] = rows
@@ -160,7 +171,8 @@ def _adaptation(args, recipe, loaded, dataset):
         raise ValueError(f"--adaptation {dataset}: needs two takes per person (extra['trial'])")
     first, second = trials[0], trials[1]
     jobs = []
-    for person in sorted({cross_dataset.person_key(s) for s in seqs}):
+    people = sorted({cross_dataset.person_key(s) for s in seqs})
+    for person in people[:args.adaptation_people]:
         kept = dict(loaded)
         kept[dataset] = [s for s in seqs if cross_dataset.person_key(s) != person]
         own = [s for s in seqs if cross_dataset.person_key(s) == person]

@@ -60,18 +60,21 @@ def _run_recipe(args) -> int:
         seqs = recipes.training_sequences(recipe, args.data_dir, extra=extra, progress=not args.quiet)
         model = recipes.train(recipe, seqs, progress=not args.quiet,
                               description=args.description or None)
-        model.manifest["training_time_s"] = time.time() - started
-        model.manifest["training_data"]["data_dir"] = str(datasets.data_root(args.data_dir))
-        if args.exclude_dataset:
-            model.manifest["training_data"]["excluded"] = args.exclude_dataset
-        if args.extra_data:
-            model.manifest["training_data"]["extra_data"] = str(args.extra_data)
-        out = model.save(pathlib.Path(args.out))
+        about = {"excluded": args.exclude_dataset, "extra_data": args.extra_data}
+        out = _save(model, args, started, **{k: str(v) for k, v in about.items() if v})
     except (FileNotFoundError, ValueError) as exc:
         print(f"train: {exc}", file=sys.stderr)
         return 1
     _report(model, out)
     return 0
+
+
+def _save(model, args, started, **training_data) -> pathlib.Path:
+    """Write the model with its training time, data folder and ``training_data`` notes."""
+    model.manifest["training_time_s"] = time.time() - started
+    model.manifest["training_data"]["data_dir"] = str(datasets.data_root(args.data_dir))
+    model.manifest["training_data"].update(training_data)
+    return model.save(pathlib.Path(args.out))
 
 
 def _report(model, out) -> None:
@@ -118,11 +121,7 @@ def run(args) -> int:
                                   memory=args.memory, smooth_span=args.smooth_span,
                                   description=args.description or f"trained on {args.dataset}",
                                   progress=not args.quiet, **extra)
-        model.manifest["training_time_s"] = time.time() - started
-        model.manifest["training_data"]["dataset"] = args.dataset
-        model.manifest["training_data"]["data_dir"] = str(datasets.data_root(args.data_dir))
-        model.manifest["training_data"]["label_map"] = args.map or ""
-        out = model.save(pathlib.Path(args.out))
+        out = _save(model, args, started, dataset=args.dataset, label_map=args.map or "")
     except (FileNotFoundError, ValueError) as exc:
         print(f"train: {exc}", file=sys.stderr)
         return 1

@@ -145,6 +145,21 @@ def _read_numeric_rows(path: pathlib.Path, n_columns: int, separator: Optional[s
     return np.asarray(rows, dtype=float), line_numbers
 
 
+def _joint_rows(path, n_values: int, n_joints: int) -> np.ndarray:
+    """A file of one row of ``n_values`` finite numbers per joint, ``n_joints`` rows per
+    frame: (T, n_joints, n_values). A row count that is not a multiple of ``n_joints``, or
+    a non-finite value, raises DatasetError naming the line."""
+    path = pathlib.Path(path)
+    rows, line_numbers = _read_numeric_rows(path, n_values)
+    if len(rows) % n_joints:
+        raise DatasetError(path, line_numbers[-1], f"{len(rows)} rows is not a multiple of "
+                           f"{n_joints} joints (truncated file?)")
+    if not np.all(np.isfinite(rows)):
+        bad = int(np.flatnonzero(~np.isfinite(rows).all(axis=1))[0])
+        raise DatasetError(path, line_numbers[bad], "value is not finite")
+    return rows.reshape(-1, n_joints, n_values)
+
+
 # --------------------------------------------------------------------------------------
 # UTKinect-Action3D
 
@@ -458,16 +473,8 @@ def read_msr_file(path, version: str = "real_world") -> Tuple[np.ndarray, np.nda
     centre in ~98% of frames), so it is ignored. A frame whose 20 joints are all zero
     (``a13_s09_e02``) is invalid. The row count must be a multiple of 20.
     """
-    path = pathlib.Path(path)
-    rows, line_numbers = _read_numeric_rows(path, 4)
     n_joints = KINECT20.n_joints
-    if len(rows) % n_joints:
-        raise DatasetError(path, line_numbers[-1], f"{len(rows)} rows is not a multiple of "
-                           f"{n_joints} joints (truncated file?)")
-    data = rows.reshape(-1, n_joints, 4)[:, _MSR_ORDER, :3]
-    if not np.all(np.isfinite(data)):
-        bad = int(np.flatnonzero(~np.isfinite(rows).all(axis=1))[0])
-        raise DatasetError(path, line_numbers[bad], "value is not finite")
+    data = _joint_rows(path, 4, n_joints)[:, _MSR_ORDER, :3]
     blank = np.all(data == 0, axis=(1, 2))
     if version == "real_world":
         x, y, z = data[..., 0], data[..., 1], data[..., 2]
@@ -577,16 +584,7 @@ def read_florence_file(path) -> np.ndarray:
     bottle are held in the ``right`` hand, and the ``left`` shoulder lies on the sensor's
     right). The row count must be a multiple of 15.
     """
-    path = pathlib.Path(path)
-    rows, line_numbers = _read_numeric_rows(path, 3)
-    n_joints = OPENNI15.n_joints
-    if len(rows) % n_joints:
-        raise DatasetError(path, line_numbers[-1], f"{len(rows)} rows is not a multiple of "
-                           f"{n_joints} joints (truncated file?)")
-    if not np.all(np.isfinite(rows)):
-        bad = int(np.flatnonzero(~np.isfinite(rows).all(axis=1))[0])
-        raise DatasetError(path, line_numbers[bad], "value is not finite")
-    native = rows.reshape(-1, n_joints, 3) / 1000.0
+    native = _joint_rows(path, 3, OPENNI15.n_joints) / 1000.0
     return np.stack([native[..., 2], native[..., 0], native[..., 1]], axis=-1)
 
 

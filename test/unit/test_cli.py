@@ -87,3 +87,84 @@ def test_benchmark_prints_four_figures(capsys):
     for prefix in ("1. batch features:", "2. streaming features + DBMM per frame: median",
                    "3. model load:", "4. training time:"):
         assert prefix in out
+
+
+RECIPE = """
+classes: [walking, standing still, jumping, falling down, other]
+frame_stride: 3
+knn_max_samples: 300
+datasets: {}
+synthetic:
+  subjects: 2
+  duration_s: 3.0
+  activities: [falling down, bending, jumping, standing still]
+  map: {falling down: falling down, bending: other, walking: walking, jumping: jumping,
+        standing still: standing still}
+"""
+
+
+def test_train_with_a_recipe_and_a_persons_own_recordings(project_dir, tmp_path, capsys):
+    recipe = tmp_path / "recipe.yaml"
+    recipe.write_text(RECIPE)
+    out = tmp_path / "model"
+    code = cli.main(["train", "--recipe", str(recipe), "--extra-data", str(project_dir),
+                     "--out", str(out), "--quiet"])
+    assert code == 0, capsys.readouterr().err
+    manifest = json.loads((out / "manifest.json").read_text())
+    data = manifest["training_data"]
+    assert data["recipe"] == str(recipe) and data["extra_data"] == str(project_dir)
+    assert any(s.startswith("project/") for s in data["subjects"])   # the person's own
+    assert any(s.startswith("synthetic/") for s in data["subjects"])
+    alone = tmp_path / "alone"
+    assert cli.main(["train", "--recipe", str(recipe), "--out", str(alone), "--quiet"]) == 0
+    without = json.loads((alone / "manifest.json").read_text())["training_data"]
+    assert data["frames"] > without["frames"]
+    # a recipe gives the data: --dataset, --map and --classes are refused with it
+    assert cli.main(["train", "--recipe", str(recipe), "--dataset", "cad60", "--out", str(out)]) == 2
+    assert "drop --dataset" in capsys.readouterr().err
+    # a typo in the recipe: one line naming the file and the key
+    recipe.write_text(RECIPE.replace("frame_stride", "frame_strid"))
+    assert cli.main(["train", "--recipe", str(recipe), "--out", str(out), "--quiet"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err == f"train: {recipe}: frame_strid: unknown key; known: " + \
+        "augment, classes, datasets, description, feature_set, frame_stride, joints, " \
+        "knn_max_samples, max_class_frames, rate_hz, seed, synthetic, window_s"
+
+
+def test_cross_dataset_on_two_small_real_datasets(tmp_path, capsys):
+    from conftest import require_dataset
+    require_dataset("florence3d")
+    require_dataset("utkinect")
+    recipe = tmp_path / "recipe.yaml"
+    recipe.write_text("""
+classes: [sitting down, talking on the phone, walking, falling down, other]
+frame_stride: 4
+knn_max_samples: 300
+datasets:
+  florence3d:
+    map: {sit down: sitting down, answer phone: talking on the phone, bow: other}
+  utkinect:
+    map: {sitDown: sitting down, walk: walking, pickUp: other}
+synthetic:
+  subjects: 2
+  duration_s: 4.0
+  activities: [falling down]
+  map: {falling down: falling down}
+""")
+    out = tmp_path / "xd"
+    code = cli.main(["cross-dataset", "--recipe", str(recipe), "--jobs", "1", "--quiet",
+                     "--out", str(out)])
+    assert code == 0, capsys.readouterr().err
+    report = json.loads((out / "results.json").read_text())
+    rows = report["leave_dataset_out"]
+    assert set(rows) == {"florence3d", "utkinect"}
+    flo = rows["florence3d"]
+    assert set(flo["cells"]) == {"sitting down", "talking on the phone", "other"}
+    assert flo["cells"]["sitting down"]["sequences"] == 20
+    assert flo["sequences"] == 215                        # every clip is scanned
+    assert set(flo["false_alarms"]) == {"falling down"}
+    # without UTKinect, walking is learnt from synthetic people: the sim-to-real figure
+    assert rows["utkinect"]["training_frames"]["walking"] > 0
+    assert rows["utkinect"]["cells"]["walking"]["sequences"] == 20
+    text = (out / "report.md").read_text()
+    assert "| florence3d |" in text and "| utkinect |" in text and "**" in text

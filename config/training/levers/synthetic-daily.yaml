@@ -1,10 +1,5 @@
-# The default recipe plus the synthetic versions of the five daily classes.
+# stand-up-as-other plus the synthetic versions of the five daily classes.
 # Measured by `assisted-living cross-dataset --recipe` (docs/results.md).
-# The training data of the shipped default model (models/default). scripts/train_default_model
-# reads this file and nothing else; `assisted-living cross-dataset` leaves each real dataset
-# out of it in turn. Format: src/assisted_living/recipe.py. The public datasets are research
-# data under their authors' terms (../shared/datasets/README.md): a model trained on them is
-# for research use.
 description: >-
   real people wherever a public dataset has the activity (CAD-60, UTKinect-Action3D,
   Florence 3D, MSR-Action3D), synthetic people only for what none has (falls, runs, jumps
