@@ -1,4 +1,4 @@
-# A day-in-the-life stream ending in a fall (issue 4): walk -> stand -> sit -> work on the
+# A day-in-the-life stream ending in a fall: walk -> stand -> sit -> work on the
 # computer -> stand -> walk -> fall forward -> lie on the floor with small movements.
 # The Kinect is on the robot at the room origin, looking along +x, 1.1 m high, tilted 6 deg
 # down; room coordinates in metres, angles in degrees. Run:

@@ -1,5 +1,5 @@
 """`assisted-living detection`: fall recall and latency of a fixed model on held-out
-synthetic scenario streams (issue 4). Each stream is a held-out subject (subject indices
+synthetic scenario streams. Each stream is a held-out subject (subject indices
 from --first-subject, never the training ones), a random viewpoint and distance, a few
 seconds of a daily activity, then a fall (forward, backward, to the left or right) and lying."""
 import json

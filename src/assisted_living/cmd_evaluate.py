@@ -2,7 +2,7 @@
 
 Cross-validation (thesis chapter 5.1):
   assisted-living evaluate --dataset utkinect --protocol loso --out artifacts/eval/utk
-Fixed model (issue 4), no retraining:
+Fixed model, no retraining:
   assisted-living evaluate --model models/default --dataset cad60 \\
       --map 'still=standing still,talking on the phone=talking on the phone' --out DIR
 Writes DIR/results.json, DIR/confusion_<method>.png and prints a Markdown table.

@@ -1,4 +1,4 @@
-"""Risk-detection figures of a fixed model over labelled streams (issue 4): recall of a
+"""Risk-detection figures of a fixed model over labelled streams: recall of a
 risk class and the latency from its onset to the first decision of that class, with the
 streaming decision rule the online classifica node uses (evaluation.model_stream)."""
 from typing import Dict, List, Mapping, Optional, Sequence as SequenceType

@@ -1,4 +1,4 @@
-"""Physical checks of the motion synthesiser (issue 4) and its determinism."""
+"""Physical checks of the motion synthesiser and its determinism."""
 import numpy as np
 import pytest
 

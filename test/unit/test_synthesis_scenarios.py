@@ -1,4 +1,4 @@
-"""Scenario scripts, the sensor model and the `synthesize` command (issue 4)."""
+"""Scenario scripts, the sensor model and the `synthesize` command."""
 import pathlib
 
 import numpy as np
