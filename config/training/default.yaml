@@ -6,8 +6,9 @@
 description: >-
   real people wherever a public dataset has the activity (CAD-60, UTKinect-Action3D,
   Florence 3D, MSR-Action3D), with two augmented copies of each real sequence; synthetic
-  people only for what none has (falls, runs, jumps and the floor-level fall confounders);
-  `other` = real bends to the floor and the synthetic confounders
+  people for what none has (falls, runs, jumps and the floor-level fall confounders) and
+  for the walking and standing still their runs and jumps are told from; `other` = real
+  bends to the floor and the synthetic confounders
 classes: [walking, standing still, working on computer, talking on the phone, sitting down,
           jumping, falling down, running, other]
 joints: 15            # the 15 OpenNI joints openni_tracker publishes; 20-joint sets are mapped
@@ -56,8 +57,11 @@ synthetic:
   takes: 1
   duration_s: 10.0
   activities: [falling down, running, jumping, lying down, kneeling, squatting, bending,
-               tying a shoe]
+               tying a shoe, walking, standing still]   # walking, standing still: so that a
+                                                        # synthetic walker is not a runner
   map:
+    walking: walking
+    standing still: standing still
     falling down: falling down
     running: running
     jumping: jumping

@@ -1,5 +1,4 @@
-# The default recipe plus the synthesiser's walking and standing still, the daily classes
-# its running and jumping are told from.
+# bends-as-other plus two augmented copies of each real sequence (an earlier default).
 # Measured by `assisted-living cross-dataset --recipe` (docs/results.md).
 description: >-
   real people wherever a public dataset has the activity (CAD-60, UTKinect-Action3D,
@@ -54,10 +53,8 @@ synthetic:
   takes: 1
   duration_s: 10.0
   activities: [falling down, running, jumping, lying down, kneeling, squatting, bending,
-               tying a shoe, walking, standing still]
+               tying a shoe]
   map:
-    walking: walking
-    standing still: standing still
     falling down: falling down
     running: running
     jumping: jumping
