@@ -175,3 +175,26 @@ def test_recipe_data_from_the_real_datasets(tmp_path):
     assert labels <= set(recipe.classes) | {UNMAPPED}
     walk = [s for s in seqs if s.extra.get("dataset_label") == "walk"]
     assert len(walk) == 20 and all((s.labels == "walking").all() for s in walk)
+
+
+def test_pooled_rows_are_counts_not_means_of_means():
+    from assisted_living.cmd_cross_dataset import _pool
+    people = [
+        {"cells": {"walking": {"sequences": 1, "windows": 4, "frames": 100, "sequence_accuracy": 1.0,
+                               "sequence_accuracy_majority": 1.0, "window_accuracy": 0.5,
+                               "recall": 0.9}},
+         "hours": 0.5, "false_alarms": {"falling down": 1}},
+        {"cells": {"walking": {"sequences": 3, "windows": 0, "frames": 300, "sequence_accuracy": 0.0,
+                               "sequence_accuracy_majority": 1 / 3, "window_accuracy": None,
+                               "recall": 0.1}},
+         "hours": 1.5, "false_alarms": {"falling down": 0}},
+    ]
+    pooled = _pool(people, ["walking", "sitting down"], ["falling down"])
+    cell = pooled["cells"]["walking"]
+    assert cell["sequences"] == 4 and cell["frames"] == 400
+    assert cell["sequence_accuracy"] == pytest.approx(0.25)
+    assert cell["sequence_accuracy_majority"] == pytest.approx(0.5)
+    assert cell["window_accuracy"] == pytest.approx(0.5)        # the person with windows only
+    assert cell["recall"] == pytest.approx(0.3)
+    assert "sitting down" not in pooled["cells"]
+    assert pooled["false_alarms_per_hour"]["falling down"] == pytest.approx(0.5)
