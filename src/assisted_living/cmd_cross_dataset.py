@@ -53,7 +53,8 @@ def _log(args, text):
 
 
 def _kinematic(args):
-    return None if args.kinematic_check else False
+    """evaluate_model's kinematic_check: {} (its defaults) or None (off)."""
+    return {} if args.kinematic_check else None
 
 
 def _fold(recipe, loaded, test_seqs, kinematic_check, name, extra=()):
@@ -63,14 +64,7 @@ def _fold(recipe, loaded, test_seqs, kinematic_check, name, extra=()):
     started = time.time()
     model = recipes.train(recipe, recipes.training_sequences(recipe, loaded=loaded, extra=extra))
     trained = time.time() - started
-    if kinematic_check is False:
-        from .evaluation import evaluate_model
-        seqs = recipes.to_rate(test_seqs, float(model.feature_params["rate_hz"]),
-                               float(model.decision_params["max_gap_s"]))
-        results = evaluate_model(model, seqs, {c: c for c in model.classes}, progress=False,
-                                 kinematic_check=None)
-    else:
-        results = cross_dataset.evaluate_on(model, test_seqs)
+    results = cross_dataset.evaluate_on(model, test_seqs, kinematic_check=kinematic_check)
     row = cross_dataset.summary_row(results)
     row.update({"name": name, "training_s": trained, "wall_s": time.time() - started,
                 "training_frames": model.manifest["training_data"]["frames_per_class"],

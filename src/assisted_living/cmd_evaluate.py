@@ -13,7 +13,6 @@ import sys
 import time
 
 from . import datasets, evaluation
-from .preprocessing import resample
 
 MSR_SETS = ("AS1", "AS2", "AS3")
 
@@ -226,11 +225,10 @@ def _fixed_model(args, out_dir) -> int:
     rate = float(model.feature_params["rate_hz"])
     resampled = 0
     if args.resample == "model":
-        max_gap = float(model.decision_params.get("max_gap_s", 1.0))
-        for k, seq in enumerate(seqs):
-            if abs(seq.rate_hz - rate) > 0.05 * rate:
-                seqs[k] = resample(seq, rate, max_gap)
-                resampled += 1
+        from .recipe import to_rate
+        before = [s.rate_hz for s in seqs]
+        seqs = to_rate(seqs, rate, float(model.decision_params.get("max_gap_s", 1.0)))
+        resampled = sum(a != s.rate_hz for a, s in zip(before, seqs))
     mapping = evaluation.parse_label_map(args.map)
     base = [b.strip() for b in args.base.split(",") if b.strip()] if args.base else None
     check = {} if args.kinematic_check else None

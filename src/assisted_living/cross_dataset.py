@@ -52,15 +52,15 @@ def pooled_new_person_folds(real: SequenceType[Sequence]) -> List[Tuple[str, np.
 
 
 def evaluate_on(model, seqs: SequenceType[Sequence], progress: bool = False,
-                kinematic_check: Optional[Mapping[str, float]] = None) -> Dict[str, object]:
+                kinematic_check: Optional[Mapping[str, float]] = {}) -> Dict[str, object]:
     """``evaluate_model`` of ``model`` over ``seqs`` (labels already mapped to the model's
-    classes), each resampled to the model's rate as ``evaluate --model`` does."""
+    classes), each resampled to the model's rate as ``evaluate --model`` does.
+    ``kinematic_check`` as for evaluate_model ({}: its defaults, None: off)."""
     from .evaluation import evaluate_model
     rate = float(model.feature_params["rate_hz"])
     seqs = recipes.to_rate(seqs, rate, float(model.decision_params["max_gap_s"]))
-    check = {} if kinematic_check is None else dict(kinematic_check)
     return evaluate_model(model, seqs, {c: c for c in model.classes}, progress=progress,
-                          kinematic_check=check)
+                          kinematic_check=kinematic_check)
 
 
 def cells(results: Mapping[str, object]) -> Dict[str, Dict[str, object]]:

@@ -149,12 +149,12 @@ def _check_keys(path, where: str, table, known) -> None:
 
 
 def _number(path, key, value, minimum, integer=False, strict=False):
-    kinds = (int,) if integer else (int, float)
-    ok = isinstance(value, kinds) and not isinstance(value, bool) and np.isfinite(value) and \
-        (value > minimum if strict else value >= minimum)
-    if not ok:
-        kind = "an integer" if integer else "a number"
-        raise RecipeError(path, key, f"must be {kind} {'>' if strict else '>='} {minimum}, not {value!r}")
+    """``value`` if params.check_number accepts it, else a RecipeError naming ``key``."""
+    from .params import check_number
+    try:
+        check_number(key, value, minimum, strict=strict, integer=integer)
+    except ValueError as exc:
+        raise RecipeError(path, key, str(exc).split(" ", 1)[1]) from None
     return value
 
 
