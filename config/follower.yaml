@@ -27,9 +27,9 @@ angular_gain: 1.5             # 1/s
 velocity_feedforward: true    # add the person's speed along the robot's heading
 turn_before_drive_angle: 0.8  # rad: beyond this bearing turn in place first
 max_linear_speed: 0.5         # m/s
-max_angular_speed: 1.0        # rad/s
+max_angular_speed: 1.5        # rad/s
 max_linear_accel: 0.5         # m/s^2
-max_angular_accel: 2.0        # rad/s^2
+max_angular_accel: 3.0        # rad/s^2
 measurement_timeout: 0.5      # s: newest torso older than this = stale: zero velocity
 measurement_std: 0.05         # m, torso noise (Kalman R)
 acceleration_std: 0.5         # m/s^2, person's white acceleration (Kalman Q)
@@ -37,5 +37,6 @@ max_gap: 1.0                  # s: a longer gap between torsos restarts the filt
 max_velocity_std: 0.3         # m/s: velocity used (prediction, feed-forward) once this certain
 step_aside_angle: 1.2         # rad turned away from the person
 step_aside_distance: 0.6      # m driven forward after the turn
-step_aside_linear_speed: 0.3  # m/s
-step_aside_angular_speed: 0.8 # rad/s
+step_aside_linear_speed: 0.4  # m/s
+step_aside_angular_speed: 1.5 # rad/s (also the turn back to the person's predicted position)
+watch: true                   # not following: turn in place to keep the tracked person in view

@@ -5,7 +5,7 @@
 home_sim:
   room: &room {x_min: -1.5, x_max: 5.0, y_min: -2.5, y_max: 2.5}   # the living room's walls
   furniture:                   # besides the scenario's own (seat, desk, sofa): drawn, in the map, hide the person
-    - {kind: sofa, center: [-1.05, -1.2], size: [0.9, 2.0], yaw_deg: 90.0, height: 0.85}
+    - {kind: sofa, center: [-1.05, -1.2], size: [2.0, 0.9], yaw_deg: 90.0, height: 0.85}
     - {kind: bookshelf, center: [1.5, 2.3], size: [1.0, 0.35], height: 1.8}
     - {kind: dining table, center: [0.8, -1.7], size: [1.2, 0.8], height: 0.75, bottom: 0.7}
   person:
@@ -13,7 +13,7 @@ home_sim:
     placement: {x: 0.0, y: 0.0, yaw_deg: 0.0}   # the scenario's room frame in the map
     seed: -1                   # < 0: the script's seed
     start: when_found          # when_found: the person waits at the first frame until the robot finds them; at_start
-    lead_in_s: 6.0             # s of standing still before the script (the person notices the robot, asks it to follow)
+    lead_in_s: 3.0             # s of standing still before the script (the person notices the robot)
     user_id: 1                 # openni_tracker user id
   kinect:
     fov_h_deg: 57.0
@@ -26,9 +26,9 @@ home_sim:
     replies: ["yes"]           # to the 1st, 2nd, ... question after a fall (the last repeats); "" = silence
     replies_when_fine: ["no"]  # to a question when the person did not fall (a false alarm)
     delay: 1.0                 # s after the robot stopped speaking
-    when_found: "follow me"    # said when the robot has found the person ("" = nothing), so it keeps them in view
+    when_found: ""             # said when the robot has found the person ("" = nothing; e.g. "follow me")
     when_found_delay: 1.0      # s after the tracker picked the person up
-    when_found_again_after: 4.0  # s lost before it is said again (reaction stops following after 5 s)
+    when_found_again_after: 4.0  # s lost before it is said again
     when_found_until: "OK, I will follow you."   # repeated while tracked until the robot says this
     when_found_retry: 5.0      # s between repeats
     when_found_retries: 2      # repeats at most

@@ -1,7 +1,6 @@
 # Parameters of nodes/simple_navigation_goals (docs/navigation.md). Load with
 #   <rosparam file="$(find assisted_living)/config/navigation.yaml" command="load" ns="simple_navigation_goals"/>
 goal_period: 5.0              # s between random goals (thesis: every five seconds)
-resume_after_lost: 10.0       # s the person must stay lost before exploring resumes (>= reaction's following lost_timeout)
 goal_frame: map               # frame of the goals and bounds (map; odom without a map)
 robot_frame: base_link        # goals keep min_goal_distance from it (skipped without tf)
 bounds: {x_min: -2.0, x_max: 2.0, y_min: -2.0, y_max: 2.0}   # the room, in goal_frame
@@ -11,6 +10,10 @@ seed: -1                      # < 0: random; >= 0: reproducible goals
 use_map: false                # goals only on free cells of nav_msgs/OccupancyGrid `map`
 map_clearance: 0.3            # m from occupied and unknown cells
 map_free_threshold: 20        # occupancy 0..100 at or below which a cell is free
-pause_while_following: true   # no exploring while follower/state is not "disabled"
 move_base_action: move_base
-look_around_turns: 3          # after losing a person, first turn in place this many times (a full turn in all), then wander; 0 = none
+search:                       # once the person is lost (tracking_state LOST), in this order:
+  order: [predicted, look_around, explore]   # face the follower's 1 s prediction, turn around, explore
+  start_after: 0.5            # s lost before the search starts (a tracker flap is not a loss)
+  turn_timeout: 2.0           # s each search turn has (turning, then NiTE's pick-up) before the next one
+  look_around_turns: 7        # look_around: this many turns in place, 51 deg each (< the Kinect's 57 deg: no blind sector)
+  prediction_max_age: 2.0     # s: an older follower/predicted_person at the loss is not used

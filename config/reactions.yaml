@@ -50,7 +50,8 @@ following:
   lost_text: "I cannot see you any more. I will stop following."
   cannot_follow_text: "Sorry, I cannot see you, so I cannot follow you."
   failed_text: "Sorry, I cannot follow you now."
-  lost_timeout: 5.0           # s without the followed person tracked -> stop following
+  lost_timeout: 10.0          # s without the followed person tracked -> stop following (a step aside and the
+                              # search's first turns fit in it: config/navigation.yaml's search)
   tracking_stale_after: 2.5   # s without any tracking_state message counts as not tracked
   require_tracked_person: true  # "follow me" with nobody tracked is refused
 

@@ -12,6 +12,7 @@
   <arg name="camera_x" default="0.0"/>
   <arg name="camera_z" default="1.0"/>
   <arg name="camera_pitch" default="0.0"/>
+  <arg name="compute_machine" default="" doc="run classifica and reaction on this &lt;machine&gt; (launch/machines.example.launch)"/>
 
   <node if="$(arg openni_tracker)" pkg="openni_tracker" type="openni_tracker" name="openni_tracker" output="screen">
     <param name="camera_frame_id" value="openni_depth_frame"/>
@@ -21,6 +22,7 @@
   <include file="$(find assisted_living)/launch/core.launch">
     <arg name="model_dir" value="$(arg model_dir)"/>
     <arg name="sides" value="$(arg sides)"/>
+    <arg name="compute_machine" value="$(arg compute_machine)"/>
   </include>
   <include file="$(find assisted_living)/launch/speech.launch">
     <arg name="say_backend" value="auto"/>

@@ -6,9 +6,12 @@
   (2.5 m) and faces the person within ``angle_tolerance`` (+-0.2 rad); it never reverses
   (the robot has no rear sensor): closer than 2.5 m it only turns in place; when the
   prediction one second ahead comes within ``collision_distance`` (1 m) it runs a
-  pre-defined step-aside manoeuvre so the person can pass. It never moves on stale data:
-  tracking lost, or a newest measurement older than ``measurement_timeout``, gives zero
-  velocity at once.
+  pre-defined step-aside manoeuvre so the person can pass, which ends facing the person's
+  predicted position. With ``watch``, a robot that is not following turns in place to keep
+  the tracked person in view. It never moves on stale data: tracking lost, or a newest
+  measurement older than ``measurement_timeout``, gives zero velocity at once. The one
+  exception is a step aside already under way, which completes (forward only, at most
+  ``step_aside_distance``): stopping half-way would leave the robot in the person's path.
 
 Positions are metres in one world-fixed frame (``odom`` by default, REP 105); the robot's
 pose in that frame turns them into ``base_link`` coordinates (x forward, y left). Times are
@@ -30,7 +33,8 @@ HOLD = "hold"
 FACING = "facing"
 FOLLOWING = "following"
 STEP_ASIDE = "step_aside"
-MODES = (DISABLED, HOLD, FACING, FOLLOWING, STEP_ASIDE)
+WATCHING = "watching"
+MODES = (DISABLED, HOLD, FACING, FOLLOWING, STEP_ASIDE, WATCHING)
 
 
 def finite_difference_velocity(position, previous_position, dt: float) -> np.ndarray:
@@ -174,9 +178,9 @@ class FollowerParams:
     velocity_feedforward: bool = True   # add the person's speed along the robot's heading
     turn_before_drive_angle: float = 0.8  # rad, beyond this bearing the robot only turns
     max_linear_speed: float = 0.5       # m/s
-    max_angular_speed: float = 1.0      # rad/s
+    max_angular_speed: float = 1.5      # rad/s
     max_linear_accel: float = 0.5       # m/s^2
-    max_angular_accel: float = 2.0      # rad/s^2
+    max_angular_accel: float = 3.0      # rad/s^2
     measurement_timeout: float = 0.5    # s, older newest measurement = stale: stop
     measurement_std: float = 0.05       # m, torso measurement noise (R)
     acceleration_std: float = 0.5       # m/s^2, person's white acceleration (Q)
@@ -184,8 +188,9 @@ class FollowerParams:
     max_velocity_std: float = 0.3       # m/s, velocity trusted (prediction, feed-forward) below
     step_aside_angle: float = 1.2       # rad, turn of the step-aside manoeuvre
     step_aside_distance: float = 0.6    # m, forward drive of the step-aside manoeuvre
-    step_aside_linear_speed: float = 0.3   # m/s
-    step_aside_angular_speed: float = 0.8  # rad/s
+    step_aside_linear_speed: float = 0.4   # m/s
+    step_aside_angular_speed: float = 1.5  # rad/s, also the turn back
+    watch: bool = True                  # not following: turn in place to keep the person in view
 
     def __post_init__(self):
         for f in fields(self):
@@ -231,31 +236,47 @@ class FollowerCommand:
 
 
 class StepAsideManoeuvre:
-    """The pre-defined step aside: turn ``angle`` away from the person, then drive forward.
+    """The pre-defined step aside: turn ``angle`` away from the person, drive forward, then
+    turn back to face the person's predicted position.
 
-    Forward only (no rear sensor). ``direction`` is +1 to turn left, -1 to turn right.
-    Segments are timed from their nominal speeds."""
+    Forward only (no rear sensor). ``direction`` is +1 to turn left, -1 to turn right. The
+    first two segments are timed from their nominal speeds; the turn back, proportional to
+    the bearing of ``look_at`` (capped at the step-aside turn rate), ends within
+    ``angle_tolerance / 2`` of it, or after ``turn_back_time`` (half a turn at that rate, and
+    half as long again to speed up and slow down)."""
 
     def __init__(self, params: FollowerParams, direction: int, start: float):
         self.direction = 1 if direction >= 0 else -1
         self.start = start
         self.turn_time = params.step_aside_angle / params.step_aside_angular_speed
         self.drive_time = params.step_aside_distance / params.step_aside_linear_speed
+        self.turn_back_time = 1.5 * math.pi / params.step_aside_angular_speed
         self._w = params.step_aside_angular_speed
         self._v = params.step_aside_linear_speed
+        self._gain = params.angular_gain
+        self._done_within = 0.5 * params.angle_tolerance
 
     @property
     def duration(self) -> float:
+        """The turn away and the drive (the turn back lasts until it faces ``look_at``)."""
         return self.turn_time + self.drive_time
 
-    def command(self, t: float) -> Optional[Tuple[float, float]]:
-        """(v, w) at time t, or None once the manoeuvre is over."""
+    def command(self, t: float, robot: Optional[Pose2D] = None,
+                look_at: Optional[Tuple[float, float]] = None) -> Optional[Tuple[float, float]]:
+        """(v, w) at time t, or None once the manoeuvre is over. ``look_at``: the person's
+        predicted position (fixed frame), faced at the end; None ends after the drive."""
         elapsed = t - self.start
         if elapsed < self.turn_time:
             return 0.0, self.direction * self._w
         if elapsed < self.duration:
             return self._v, 0.0
-        return None
+        if robot is None or look_at is None or elapsed >= self.duration + self.turn_back_time:
+            return None
+        x, y = robot.to_local(*look_at)
+        bearing = math.atan2(y, x)
+        if abs(bearing) <= self._done_within:
+            return None
+        return 0.0, float(np.clip(self._gain * bearing, -self._w, self._w))
 
 
 def approach_goal(person_xy, robot: Pose2D, follow_distance: float) -> Optional[Pose2D]:
@@ -277,19 +298,25 @@ class PersonFollower:
     control rate. Order of the rules in ``command``:
 
     1. disabled -> zero (``disabled``);
-    2. tracking LOST, no measurement yet, newest measurement older than
+    2. a step aside in progress continues while the robot pose is known, even if the
+       person is lost meanwhile (``step_aside``), and ends facing the person's predicted
+       position (eq. 4.1 with the filter's velocity, at most ``prediction_horizon`` plus
+       the manoeuvre's turn and drive past the newest measurement);
+    3. tracking LOST, no measurement yet, newest measurement older than
        ``measurement_timeout`` (or from the future by more), or robot pose unknown -> zero at
-       once, no ramp, and any step aside is aborted (``hold``): never move on stale data;
-    3. a step aside in progress continues (``step_aside``);
+       once, no ramp (``hold``): never move on stale data;
     4. the person predicted ``prediction_horizon`` s ahead within ``collision_distance`` of
-       the robot -> a step aside starts, turning away from the side the person is on;
+       the robot, and closer than now (coming towards it) -> a step aside starts, turning
+       away from the side the person is on;
     5. farther than ``follow_distance``: drive forward (proportional to the distance error
        past the dead band, plus the person's own speed along the robot's heading), slowed
        by the bearing and zero beyond ``turn_before_drive_angle`` (``following``);
        closer: forward speed zero, never negative (``facing``);
        in both, turn towards the person when the bearing leaves +-``angle_tolerance`` and
        keep turning until it is within half of it.
-    Velocity and acceleration limits apply to every moving command.
+    Velocity and acceleration limits apply to every moving command. Not enabled: with
+    ``watch``, fresh data and a known pose, the robot turns in place towards the person as in
+    rule 5 (``watching``), else it is ``disabled``.
     """
 
     def __init__(self, params: FollowerParams = FollowerParams()):
@@ -322,10 +349,8 @@ class PersonFollower:
     def on_tracking(self, tracked: bool, user_id: Optional[int] = None) -> None:
         """A tracking state: LOST stops everything; a new user restarts the filter."""
         self.tracking = bool(tracked)
-        if not tracked:
-            self._manoeuvre = None
-            return
-        self._set_user(user_id)
+        if tracked:
+            self._set_user(user_id)
 
     def _set_user(self, user_id: Optional[int]) -> None:
         if user_id is not None and user_id != self.user_id:
@@ -372,21 +397,49 @@ class PersonFollower:
             return f"newest torso measurement is stamped {-age:.2f} s in the future"
         return None
 
+    def _predicted_person(self, now: float, beyond: float = 0.0) -> Optional[np.ndarray]:
+        """The person's position at ``now``, extrapolated at most ``prediction_horizon`` +
+        ``beyond`` s past the newest measurement, and only with a trusted velocity (None
+        before the first measurement)."""
+        if not self.predictor.initialized:
+            return None
+        if self.predictor.velocity_std > self.params.max_velocity_std:
+            return self.predictor.position
+        return self.predictor.position_at(
+            min(now, self.predictor.last_time + self.params.prediction_horizon + beyond))
+
+    def _bearing_turn(self, bearing: float) -> float:
+        """The turn rate towards a bearing, with the +-angle_tolerance hysteresis."""
+        p = self.params
+        if abs(bearing) > p.angle_tolerance:
+            self._turning = True
+        elif abs(bearing) <= 0.5 * p.angle_tolerance:
+            self._turning = False
+        return p.angular_gain * bearing if self._turning else 0.0
+
     def command(self, now: float, robot: Optional[Pose2D]) -> FollowerCommand:
         p = self.params
-        if not self.enabled:
-            return self._stop(now, DISABLED, "disabled")
         reason = self.stale_reason(now)
         if reason is None and robot is None:
             reason = "robot pose unknown"
-        if reason is not None:
-            return self._stop(now, HOLD, reason)
+        if not self.enabled:
+            if not p.watch or reason is not None:
+                return self._stop(now, DISABLED, f"not following ({reason})" if p.watch
+                                  else "disabled")
+            x, y = robot.to_local(*self.predictor.position_at(now))
+            return self._limited(now, 0.0, self._bearing_turn(math.atan2(y, x)), WATCHING,
+                                 f"not following: keeping the person in view, "
+                                 f"{math.hypot(x, y):.2f} m away")
 
-        if self._manoeuvre is not None:
-            step = self._manoeuvre.command(now)
+        if self._manoeuvre is not None and robot is not None:
+            # where the person walks to while the robot steps aside (lost from view meanwhile)
+            look_at = self._predicted_person(now, self._manoeuvre.duration)
+            step = self._manoeuvre.command(now, robot, look_at)
             if step is not None:
                 return self._limited(now, step[0], step[1], STEP_ASIDE, "stepping aside")
             self._manoeuvre = None
+        if reason is not None:
+            return self._stop(now, HOLD, reason)
 
         person = self.predictor.position_at(now)
         local_x, local_y = robot.to_local(*person)
@@ -395,7 +448,9 @@ class PersonFollower:
             ahead = self.predictor.position_at(now + p.prediction_horizon)
             ahead_x, ahead_y = robot.to_local(*ahead)
             predicted_distance = math.hypot(ahead_x, ahead_y)
-            if predicted_distance < p.collision_distance:
+            # "a person coming in the robot direction": predicted close, and coming closer (a
+            # person who already passed, or stands near, is faced, not stepped away from)
+            if predicted_distance < min(p.collision_distance, math.hypot(local_x, local_y)):
                 direction = -1 if local_y >= 0 else 1       # turn away from the person's side
                 self._manoeuvre = StepAsideManoeuvre(p, direction, now)
                 v, w = self._manoeuvre.command(now)
@@ -405,11 +460,7 @@ class PersonFollower:
 
         distance = math.hypot(local_x, local_y)
         bearing = math.atan2(local_y, local_x)
-        if abs(bearing) > p.angle_tolerance:
-            self._turning = True
-        elif abs(bearing) <= 0.5 * p.angle_tolerance:
-            self._turning = False
-        angular = p.angular_gain * bearing if self._turning else 0.0
+        angular = self._bearing_turn(bearing)
 
         error = distance - p.follow_distance
         if error <= 0.0:

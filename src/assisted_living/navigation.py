@@ -7,19 +7,20 @@ module holds that behaviour without ROS:
 * planar geometry shared by the navigation side (``Pose2D``, angle helpers, quaternions);
 * ``RoomBounds`` and ``FreeCells`` (the free cells of an occupancy grid) where goals may lie;
 * ``RandomGoalGenerator``: a random (x, y, yaw) inside the room / on a free cell;
-* ``ExplorationScheduler``: when to send a goal, when to cancel (person tracked) and when
-  to resume (person lost for a while).
+* ``ExplorationScheduler``: when to send a goal, when to cancel (person tracked), and how
+  to search once the person is lost (``SearchPlan``: face their predicted position, look
+  around, then explore).
 
 Frames follow REP 105: goals are in a world-fixed frame (``map`` when a map exists, else
 ``odom``); yaw is about z, counter-clockwise from x, in radians.
 """
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Optional, Sequence as SequenceType, Tuple
 
 import numpy as np
 
-from .params import config_from_params
+from .params import check_number, config_from_params, reject_unknown
 
 
 def wrap_angle(angle: float) -> float:
@@ -188,74 +189,146 @@ class RandomGoalGenerator:
                            f"({robot.x:.2f}, {robot.y:.2f}) after {self.max_attempts} draws")
 
 
+SEARCH_STEPS = ("predicted", "look_around", "explore")
+
+
+@dataclass(frozen=True)
+class SearchPlan:
+    """What the robot does once the person is lost (config/navigation.yaml, ``search``).
+
+    After ``start_after`` s lost, the steps of ``order`` run in turn:
+
+    * ``predicted``: turn in place to face where the follower's Kalman filter predicted the
+      person (``follower/predicted_person``, one second ahead, thesis section 4.5), if
+      that prediction is at most ``prediction_max_age`` s old at the loss (else skipped);
+    * ``look_around``: ``look_around_turns`` turns in place, of a full turn's share each;
+    * ``explore``: random exploration (thesis section 4.3), until the person is found.
+
+    Each turn has ``turn_timeout`` s (the turn and a look) to find the person before the
+    next one. Without ``explore`` the robot stays still after the last step.
+    """
+
+    order: Tuple[str, ...] = SEARCH_STEPS
+    start_after: float = 0.5
+    turn_timeout: float = 3.0
+    look_around_turns: int = 3
+    prediction_max_age: float = 2.0
+
+    def __post_init__(self):
+        order = self.order
+        if isinstance(order, str) or not isinstance(order, (list, tuple)) or not order \
+                or any(step not in SEARCH_STEPS for step in order) or len(set(order)) != len(order):
+            raise ValueError(f"~search/order must list some of {list(SEARCH_STEPS)} once each, "
+                             f"not {order!r}")
+        object.__setattr__(self, "order", tuple(order))
+        check_number("search/start_after", self.start_after, 0)
+        check_number("search/turn_timeout", self.turn_timeout, 0, strict=True)
+        check_number("search/look_around_turns", self.look_around_turns, 1, integer=True)
+        check_number("search/prediction_max_age", self.prediction_max_age, 0)
+
+    @classmethod
+    def from_dict(cls, values) -> "SearchPlan":
+        if values is None:
+            return cls()
+        if not isinstance(values, dict):
+            raise ValueError(f"~search must be a mapping, not {values!r}")
+        reject_unknown(values, {f.name for f in fields(cls)}, "keys of ~search:")
+        return cls(**values)
+
+
 class ExplorationScheduler:
-    """When ``simple_navigation_goals`` sends, cancels and resumes (thesis section 4.3).
+    """When ``simple_navigation_goals`` explores, stops and searches (thesis section 4.3).
 
     States: ``exploring`` (a new random goal every ``goal_period`` s, the first at once),
-    ``person_tracked`` (a person is tracked, or the follower is active: goals are cancelled
-    and none is sent) and ``waiting_to_resume`` (the person was lost; exploring resumes
-    once they stay lost for ``resume_after_lost`` s).
-    ``step(t)`` returns ``"send"``, ``"look"``, ``"cancel"`` or ``None``; call
-    ``goal_sent(t)`` after sending. ``"look"``: exploring has just resumed after losing a
-    person, who is most likely close by (a step aside or a turn took them out of the
-    Kinect's view), so the first ``look_around_turns`` goals turn the robot in place by a
-    full turn's share each (:func:`look_around_goal`) before random goals. Times are seconds
-    on one clock.
+    ``person_tracked`` (a person is tracked, or the follower is stepping aside: goals are
+    cancelled and none is sent), and once the person is lost the steps of ``search``
+    (:class:`SearchPlan`): ``searching`` (waiting ``start_after``), ``looking_at_prediction``,
+    ``looking_around``, then ``exploring`` again.
+
+    ``step(t)`` returns ``"send"`` (a random goal), ``"face"`` (turn to :attr:`target`),
+    ``"look"`` (turn by a full turn's share), ``"cancel"`` or ``None``; call
+    ``goal_sent(t)`` after sending. ``on_prediction`` gives the person's predicted
+    position. Times are seconds on one clock.
     """
 
     EXPLORING = "exploring"
     PERSON_TRACKED = "person_tracked"
-    WAITING_TO_RESUME = "waiting_to_resume"
+    SEARCHING = "searching"
+    LOOKING_AT_PREDICTION = "looking_at_prediction"
+    LOOKING_AROUND = "looking_around"
+    _STEP_STATES = {"predicted": LOOKING_AT_PREDICTION, "look_around": LOOKING_AROUND,
+                    "explore": EXPLORING}
 
-    def __init__(self, goal_period: float = 5.0, resume_after_lost: float = 5.0,
-                 look_around_turns: int = 0):
-        if not goal_period > 0:
-            raise ValueError(f"goal_period must be > 0, got {goal_period}")
-        if not resume_after_lost >= 0:
-            raise ValueError(f"resume_after_lost must be >= 0, got {resume_after_lost}")
-        if isinstance(look_around_turns, bool) or not isinstance(look_around_turns, int) or \
-                look_around_turns < 0:
-            raise ValueError(f"look_around_turns must be an integer >= 0, got {look_around_turns!r}")
+    def __init__(self, goal_period: float = 5.0, search: SearchPlan = SearchPlan()):
+        check_number("goal_period", goal_period, 0, strict=True)
         self.goal_period = goal_period
-        self.resume_after_lost = resume_after_lost
-        self.look_around_turns = look_around_turns
+        self.search = search
         self.reset()
 
     def reset(self) -> None:
         self.state = self.EXPLORING
+        self.target: Optional[Tuple[float, float]] = None
+        self._prediction: Optional[Tuple[float, float, float]] = None
         self._last_goal_time = None
         self._lost_since = None
         self._cancel_pending = False
-        self._looks_left = 0
+        self._steps: list = []
+        self._turns_left = 0
+
+    def on_prediction(self, t: float, x: float, y: float) -> None:
+        """The person's predicted position (goal frame), as of time ``t``."""
+        if math.isfinite(x) and math.isfinite(y):
+            self._prediction = (t, float(x), float(y))
 
     def on_person(self, t: float, present: bool) -> None:
-        """A person is tracked (or the follower is active) / no longer is."""
+        """A person is tracked (or the follower steps aside) / no longer is."""
         if present:
-            if self.state == self.EXPLORING:
+            if self.state != self.PERSON_TRACKED:
                 self._cancel_pending = True
             self.state = self.PERSON_TRACKED
             self._lost_since = None
         elif self.state == self.PERSON_TRACKED:
-            self.state = self.WAITING_TO_RESUME
+            self.state = self.SEARCHING
             self._lost_since = t
+            fresh = (self._prediction is not None
+                     and t - self._prediction[0] <= self.search.prediction_max_age)
+            self.target = self._prediction[1:] if fresh else None
+            self._steps = [s for s in self.search.order if s != "predicted" or fresh]
+            self._last_goal_time = None
+
+    def _next_step(self) -> None:
+        step = self._steps.pop(0) if self._steps else None
+        self.state = self._STEP_STATES.get(step, self.SEARCHING)
+        self._turns_left = {"predicted": 1, "look_around": self.search.look_around_turns}.get(step, 0)
+        self._last_goal_time = None
+        if step is None:
+            self._lost_since = math.inf        # the plan is over: stay still
 
     def step(self, t: float) -> Optional[str]:
-        if self.state == self.WAITING_TO_RESUME and t - self._lost_since >= self.resume_after_lost:
-            self.state = self.EXPLORING
-            self._last_goal_time = None
-            self._looks_left = self.look_around_turns
-        if self.state != self.EXPLORING:
-            if self._cancel_pending:
-                self._cancel_pending = False
-                return "cancel"
+        if self._cancel_pending:
+            self._cancel_pending = False
+            return "cancel"
+        if self.state == self.PERSON_TRACKED:
             return None
-        if self._last_goal_time is None or t - self._last_goal_time >= self.goal_period:
-            return "look" if self._looks_left > 0 else "send"
+        if self.state == self.SEARCHING:
+            if t - self._lost_since < self.search.start_after:
+                return None
+            self._next_step()
+        if self.state in (self.LOOKING_AT_PREDICTION, self.LOOKING_AROUND):
+            if self._last_goal_time is not None and t - self._last_goal_time < self.search.turn_timeout:
+                return None
+            if self._turns_left == 0:
+                self._next_step()
+                return self.step(t)
+            return "face" if self.state == self.LOOKING_AT_PREDICTION else "look"
+        if self.state == self.EXPLORING and (
+                self._last_goal_time is None or t - self._last_goal_time >= self.goal_period):
+            return "send"
         return None
 
     def goal_sent(self, t: float) -> None:
         self._last_goal_time = t
-        self._looks_left = max(0, self._looks_left - 1)
+        self._turns_left = max(0, self._turns_left - 1)
 
 
 def look_around_goal(robot: Pose2D, turns: int) -> Pose2D:
@@ -265,12 +338,16 @@ def look_around_goal(robot: Pose2D, turns: int) -> Pose2D:
     return Pose2D(robot.x, robot.y, wrap_angle(robot.yaw + 2.0 * math.pi / turns))
 
 
+def face_goal(robot: Pose2D, x: float, y: float) -> Pose2D:
+    """The robot's own position, turned to face the point (x, y)."""
+    return Pose2D(robot.x, robot.y, math.atan2(y - robot.y, x - robot.x))
+
+
 @dataclass(frozen=True)
 class NavigationGoalsConfig:
     """``nodes/simple_navigation_goals``'s parameters (config/navigation.yaml)."""
 
     goal_period: float = 5.0           # s between random goals (thesis: five seconds)
-    resume_after_lost: float = 10.0    # s the person must stay lost before exploring resumes
     goal_frame: str = "map"            # frame of the goals and of `bounds`
     robot_frame: str = "base_link"     # for the minimum goal distance (skipped if no tf)
     bounds: dict = None                # {x_min, x_max, y_min, y_max} in goal_frame
@@ -280,9 +357,8 @@ class NavigationGoalsConfig:
     use_map: bool = False              # goals on free cells of the nav_msgs/OccupancyGrid `map`
     map_clearance: float = 0.3         # m from occupied / unknown cells
     map_free_threshold: int = 20       # occupancy (0..100) at or below which a cell is free
-    pause_while_following: bool = True  # no exploring while follower/state is not "disabled"
     move_base_action: str = "move_base"
-    look_around_turns: int = 3         # in-place turns after losing a person (0: none)
+    search: dict = None                # SearchPlan: what to do once the person is lost
 
     @classmethod
     def from_params(cls, values: dict) -> "NavigationGoalsConfig":
@@ -290,14 +366,13 @@ class NavigationGoalsConfig:
         if cfg.bounds is None:
             raise ValueError("~bounds is required: {x_min, x_max, y_min, y_max} in ~goal_frame")
         cfg.room()
-        for name in ("goal_period", "resume_after_lost", "margin", "min_goal_distance",
-                     "map_clearance"):
+        for name in ("goal_period", "margin", "min_goal_distance", "map_clearance"):
             value = getattr(cfg, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) \
                     or not math.isfinite(value) or value < 0 or (name == "goal_period" and value == 0):
                 raise ValueError(f"~{name} must be a finite number >= 0 (goal_period > 0), "
                                  f"not {value!r}")
-        for name in ("use_map", "pause_while_following"):
+        for name in ("use_map",):
             if not isinstance(getattr(cfg, name), bool):
                 raise ValueError(f"~{name} must be true or false, not {getattr(cfg, name)!r}")
         for name in ("seed", "map_free_threshold"):
@@ -309,7 +384,11 @@ class NavigationGoalsConfig:
             if not isinstance(getattr(cfg, name), str) or not getattr(cfg, name):
                 raise ValueError(f"~{name} must be a non-empty string")
         cfg.generator()        # checks the margin leaves room
+        cfg.search_plan()
         return cfg
+
+    def search_plan(self) -> SearchPlan:
+        return SearchPlan.from_dict(self.search)
 
     def room(self) -> RoomBounds:
         if not isinstance(self.bounds, dict):
@@ -321,4 +400,4 @@ class NavigationGoalsConfig:
                                    seed=None if self.seed < 0 else self.seed)
 
     def scheduler(self) -> ExplorationScheduler:
-        return ExplorationScheduler(self.goal_period, self.resume_after_lost, self.look_around_turns)
+        return ExplorationScheduler(self.goal_period, self.search_plan())

@@ -24,11 +24,13 @@ single-frame tracker glitches):
   (lying, the body's joints are within ~0.3 m; bent over, kneeling or seated on the floor,
   the hips or the head are 0.7 m or more above the feet). At least ``lying_min_joints`` of
   them must be tracked.
-- **jumping**: a flight phase: on one frame of the last ``jump_within_s`` the torso is
-  ``jump_rise_m`` or more above its median height of the last ``baseline_s`` and both feet
-  are ``jump_feet_rise_m`` or more above theirs (standing up from a bend or a chair
-  raises the torso, a step or a kick one foot, only a jump both). Not supported while a
-  foot is not tracked.
+- **jumping**: a flight phase and its landing: on one frame of the last ``jump_within_s``
+  the torso is ``jump_rise_m`` or more above its median height of the last ``baseline_s``
+  and both feet are ``jump_feet_rise_m`` or more above theirs (standing up from a bend or
+  a chair raises the torso, a step or a kick one foot, only a jump both), and on a later
+  frame of that second the torso is back within half of ``jump_rise_m`` of that median
+  (a person who stood up stays up; on a seated person the tracker infers the hidden feet
+  tens of cm off, and they rise with the body). Not supported while a foot is not tracked.
 - **running**: over some ``speed_span_s`` within the last ``run_within_s`` the torso moved
   horizontally at ``run_speed_mps`` or more (faster than the people this robot serves
   walk: 0.6-1.0 m/s at home; running indoors, with turns, is 1.3-2.5 m/s).
@@ -202,7 +204,11 @@ class KinematicRiskCheck:
                 feet_base = np.nanmedian(feet[base], axis=0) if np.isfinite(feet[base]).any(axis=0).all() \
                     else np.full(2, np.nan)
                 feet_up = (feet[last] - feet_base >= self.jump_feet_rise_m).all(axis=1)
-            if (torso_up & feet_up).any():
+            up = np.flatnonzero(torso_up & feet_up)
+            # ... and the landing: the torso back within half the rise of the baseline after
+            # it (standing up from a chair raises the body, and NiTE's inferred feet with it,
+            # but it stays up)
+            if len(up) and (z[last][up[0]:] - np.median(z[base]) < self.jump_rise_m / 2).any():
                 supported.add(activities.JUMPING)
         # running: horizontal torso speed over speed_span_s
         window = t >= now - self.run_within_s - self.speed_span_s

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from assisted_living.follower import (DISABLED, FACING, FOLLOWING, HOLD, STEP_ASIDE,
+from assisted_living.follower import (DISABLED, FACING, FOLLOWING, HOLD, STEP_ASIDE, WATCHING,
                                       FollowerParams, PersonFollower, PersonPredictor,
                                       StepAsideManoeuvre, approach_goal,
                                       finite_difference_velocity)
@@ -195,11 +195,9 @@ def test_predicted_collision_starts_step_aside_away_from_the_person():
     start = modes.index(STEP_ASIDE)
     assert start > 0 and set(modes[start:]) == {STEP_ASIDE}
     assert "predicted" in commands[start].reason      # the command that started it says why
-    for k in range(1, 16):                          # 0.5 s later, data kept fresh
-        t2 = t + k / RATE
-        f.on_measurement(t2, 3.0 - 1.5 * t2, 0.3, 1)
-        cmd = f.command(t2, ORIGIN)
-    assert cmd.mode == STEP_ASIDE and cmd.angular < -0.5 and cmd.linear == 0.0   # turns right
+    turning = commands[start + 3:]                   # from 0.1 s in: turning right, on the spot
+    assert all(c.angular < 0 and c.linear == 0.0 for c in turning) and turning[-1].angular < -0.5
+    assert (len(commands) - start) / RATE < StepAsideManoeuvre(f.params, -1, 0.0).turn_time
 
 
 def test_step_aside_manoeuvre_is_turn_then_forward():
@@ -243,15 +241,91 @@ def test_stale_measurement_stops_at_once():
     assert again.linear <= f.params.max_linear_accel * 0.09 + 1e-9
 
 
-def test_step_aside_is_aborted_by_stale_data():
+def _simulate(f, robot, t, dt=1.0 / RATE):
+    """Integrate one command on a unicycle robot; returns (command, new pose)."""
+    cmd = f.command(t, robot)
+    yaw = robot.yaw + cmd.angular * dt
+    return cmd, Pose2D(robot.x + cmd.linear * math.cos(yaw) * dt,
+                       robot.y + cmd.linear * math.sin(yaw) * dt, yaw)
+
+
+def test_step_aside_completes_when_the_person_is_lost_and_ends_facing_the_prediction():
     f = make_follower()
     for k in range(30):
         t = k / RATE
-        f.on_measurement(t, 3.0 - 1.5 * t, 0.0, 1)
+        f.on_measurement(t, 3.0 - 1.5 * t, 0.3, 1)
     assert f.command(t, ORIGIN).mode == STEP_ASIDE
-    assert f.command(t + 0.6, ORIGIN).mode == HOLD
-    f.on_measurement(t + 3.0, 6.0, 0.0, 1)          # far away and fresh
-    assert f.command(t + 3.0, ORIGIN).mode == FOLLOWING
+    f.on_tracking(False, 1)                 # the turn took the person out of view
+    robot, modes, reversed_ = ORIGIN, [], False
+    for k in range(1, int(12 * RATE)):
+        cmd, robot = _simulate(f, robot, t + k / RATE)
+        modes.append(cmd.mode)
+        reversed_ |= cmd.linear < 0
+    assert not reversed_
+    aside = modes.index(HOLD)               # then it holds: tracking is lost
+    assert set(modes[:aside]) == {STEP_ASIDE} and set(modes[aside:]) == {HOLD}
+    p = f.params
+    assert math.hypot(robot.x, robot.y) == pytest.approx(p.step_aside_distance, abs=0.1)
+    manoeuvre = StepAsideManoeuvre(p, 1, 0.0)
+    look_at = f.predictor.position_at(f.predictor.last_time + p.prediction_horizon + manoeuvre.duration)
+    x, y = robot.to_local(*look_at)
+    assert abs(math.atan2(y, x)) <= 0.5 * p.angle_tolerance + 0.05   # faces the prediction
+    assert aside / RATE > manoeuvre.duration        # the turn back took time
+
+
+def test_no_step_aside_for_a_person_who_is_close_but_not_coming_closer():
+    f = make_follower()
+    modes = []
+    for k in range(45):                     # has passed: walks away, 0.3 m to the left, 0.3 m/s
+        t = k / RATE
+        f.on_measurement(t, 0.3 + 0.3 * t, 0.3, 1)
+        if t >= 1.0:                        # predicted within 1 m all along (0.95 m at 1 s)
+            modes.append(f.command(t, ORIGIN).mode)
+    assert modes and STEP_ASIDE not in modes
+    g = make_follower()
+    t = feed_static(g, 0.7, 0.0, seconds=2.0)   # standing 0.7 m in front
+    assert run(g, ORIGIN, 0.7, 0.0, t).mode == FACING
+
+
+def test_step_aside_stops_without_a_robot_pose_or_when_disabled():
+    for stop in ("pose", "disable"):
+        f = make_follower()
+        for k in range(30):
+            t = k / RATE
+            f.on_measurement(t, 3.0 - 1.5 * t, 0.0, 1)
+        assert f.command(t, ORIGIN).mode == STEP_ASIDE
+        if stop == "pose":
+            assert f.command(t + 0.1, None).is_stop and f.command(t + 0.1, None).mode == HOLD
+        else:
+            f.disable()
+            assert f.command(t + 0.1, ORIGIN).mode == DISABLED
+        f.on_measurement(t + 3.0, 6.0, 0.0, 1)      # far away and fresh: no manoeuvre left
+        f.enable() if stop == "disable" else None
+        f.on_measurement(t + 3.1, 6.0, 0.0, 1)
+        assert f.command(t + 3.1, ORIGIN).mode in (FOLLOWING, HOLD)
+        assert f.command(t + 3.1, ORIGIN).mode != STEP_ASIDE
+
+
+def test_watching_turns_in_place_towards_the_person_and_stops_on_stale_data():
+    f = PersonFollower(FollowerParams(watch=True))
+    f.on_tracking(True, 1)
+    t = feed_static(f, 1.0, 2.0)            # to the left, 2.2 m away; not following
+    f.command(t - 1.0 / RATE, ORIGIN)
+    cmd = f.command(t, ORIGIN)              # (the first command starts the acceleration limit)
+    assert cmd.mode == WATCHING and cmd.linear == 0.0 and cmd.angular > 0
+    robot = ORIGIN
+    for k in range(int(4 * RATE)):
+        f.on_measurement(t + k / RATE, 1.0, 2.0, 1)
+        cmd, robot = _simulate(f, robot, t + k / RATE)
+        assert cmd.linear == 0.0
+    x, y = robot.to_local(1.0, 2.0)
+    assert abs(math.atan2(y, x)) <= f.params.angle_tolerance
+    late = t + 4.0 + f.params.measurement_timeout + 0.1
+    assert f.command(late, robot).mode == DISABLED and f.command(late, robot).is_stop
+    f.on_measurement(late, 1.0, 2.0, 1)
+    f.on_tracking(False, 1)
+    assert f.command(late, robot).is_stop
+    assert PersonFollower(FollowerParams(watch=False)).command(0.0, ORIGIN).mode == DISABLED
 
 
 def test_tracking_lost_holds_even_with_fresh_measurements():

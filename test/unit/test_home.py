@@ -335,45 +335,6 @@ def test_occupancy_grid_has_walls_and_furniture():
     assert cell(1.0, 1.15) == 100
 
 
-# -- the demo's report ------------------------------------------------------------------------
-def test_report_compares_decisions_with_the_truth_over_their_windows():
-    report = home.RunReport()
-    report.begin(0.0)
-    for t, label in [(0.0, "walking"), (10.0, "standing still"), (20.0, "falling down")]:
-        report.on_ground_truth(label, t)
-    classes = ["walking", "standing still", "falling down"]
-    report.on_tracked(4.0)
-    report.on_goal(1.0)
-    report.on_decision("walking", 4.0, 9.0, classes, False, 0.9, 9.1)
-    report.on_decision("walking", 8.0, 13.0, classes, False, 0.6, 13.1)      # mostly standing
-    report.on_decision("sitting", 13.0, 18.0, classes + ["sitting"], False, 0.5, 18.1)
-    report.on_event("fall_onset", 20.0)
-    report.on_decision("falling down", 20.0, 21.2, classes, True, 0.8, 21.3)
-    report.on_robot_said("Do you need help?", 21.5)
-    report.on_person_said("yes", 24.0)
-    report.on_heard("yes", 24.8)
-    report.on_alert("i1", False, 25.0)
-    report.on_alert("i1", False, 26.0)
-    s = report.summary([{"type": "incident", "time": 25.0}, {"type": "question", "time": 21.5}])
-    assert (s["decisions"], s["comparable_decisions"], s["agreeing_decisions"]) == (4, 4, 2)
-    assert s["agreement"] == 0.5
-    assert s["found_s"] == 4.0 and s["goals"] == 1
-    assert s["fall_decision_latency_s"] == pytest.approx(1.3)
-    assert s["question_latency_s"] == pytest.approx(1.5)
-    assert s["alerts"] == 1 and s["incidents_journaled"] == 1
-    assert home.judge(s) == []
-    assert home.judge(s, expect_alert=False) == ["an alert was raised although the person said no"]
-    assert any("1.50 s" in line for line in home.format_summary(s))
-
-
-def test_judge_names_what_failed():
-    assert home.judge({"found_s": None}) == ["the robot never found the person"]
-    problems = home.judge({"found_s": 3.0, "decisions": 5, "fall_onset_s": 20.0})
-    assert problems == ["the fall was not recognised", "the robot did not ask whether help was needed",
-                        "no alert was raised", "no incident was journaled"]
-    assert home.judge({"found_s": 3.0, "decisions": 0}) == ["classifica made no decision"]
-
-
 def test_reply_depends_on_whether_the_person_fell():
     talk = home.Conversation(home.AnswerScript(replies=["yes"], replies_when_fine=["no"], delay=0.0))
     assert talk.robot_said("Do you need help?", 0.0, fallen=False)      # a false alarm
@@ -449,7 +410,11 @@ def test_lead_in_keeps_the_scenarios_own_realisation(scenario):
     frames = np.round(own.sequence.times * own.motion.rate_hz).astype(int) + lead
     view = home.SensorView.from_sensor_pose(own.sensor_pose)
     seen = own.sequence.valid & person.sequence.valid[frames]
-    assert seen.mean() > 0.9 and (person.sequence.valid[frames] == own.sequence.valid).mean() > 0.99
+    # (enough frames to compare: home_day walks out of its own Kinect's view and range for a
+    # quarter of the time, frames the home re-observes from a turned Kinect)
+    torso = own.sequence.valid[:, OPENNI15.torso_index]
+    assert seen.mean() > 0.5
+    assert (person.sequence.valid[frames] == own.sequence.valid)[torso].mean() > 0.99
     np.testing.assert_allclose(view.to_sensor(person.sequence.positions[frames])[seen],
                                own.sequence.positions[seen], atol=1e-9)
     # the lead-in ends where the script starts: no jump bigger than standing sway
@@ -458,15 +423,3 @@ def test_lead_in_keeps_the_scenarios_own_realisation(scenario):
         pytest.approx([t for t, _ in own.motion.events])
 
 
-def test_report_counts_false_alarms():
-    report = home.RunReport()
-    report.begin(0.0)
-    report.on_ground_truth("sitting down", 0.0)
-    report.on_decision("falling down", 0.0, 1.0, ["falling down", "sitting down"], True, 0.9, 1.0)
-    report.on_robot_said("Do you need help?", 1.2)
-    report.on_alert("wrong", False, 3.0)
-    report.on_tracked(0.5)
-    s = report.summary()
-    assert (s["false_fall_decisions"], s["questions_before_fall"], s["alerts_before_fall"]) == (1, 1, 1)
-    assert "an alert was raised although the person had not fallen" in home.judge(s)
-    assert any("false alarms: 1" in line for line in home.format_summary(s))

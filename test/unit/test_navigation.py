@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from assisted_living.navigation import (ExplorationScheduler, FreeCells, Pose2D,
+from assisted_living.navigation import (ExplorationScheduler, FreeCells, Pose2D, SearchPlan, face_goal,
                                         RandomGoalGenerator, RoomBounds, quaternion_from_yaw,
                                         wrap_angle, yaw_from_quaternion)
 
@@ -99,8 +99,8 @@ def test_map_with_no_free_cell_in_the_room_is_an_error():
         FreeCells([0] * 5, 10, 10, 0.1)
 
 
-def test_scheduler_sends_every_period_cancels_on_person_and_resumes():
-    s = ExplorationScheduler(goal_period=5.0, resume_after_lost=3.0)
+def test_scheduler_sends_every_period_cancels_on_person():
+    s = ExplorationScheduler(goal_period=5.0)
     assert s.step(0.0) == "send"; s.goal_sent(0.0)
     assert s.step(4.9) is None
     assert s.step(5.0) == "send"; s.goal_sent(5.0)
@@ -110,34 +110,84 @@ def test_scheduler_sends_every_period_cancels_on_person_and_resumes():
     assert [s.step(t) for t in (6.1, 11.0, 20.0)] == [None, None, None]
     s.on_person(20.0, True)                 # still tracked: no second cancel
     assert s.step(20.1) is None
-    s.on_person(21.0, False)
-    assert s.state == s.WAITING_TO_RESUME
-    assert s.step(23.9) is None
-    s.on_person(23.0, False)                # repeated LOST does not restart the wait
-    assert s.step(24.0) == "send" and s.state == s.EXPLORING
 
 
-def test_scheduler_person_back_while_waiting():
-    s = ExplorationScheduler(goal_period=5.0, resume_after_lost=3.0)
+def _search(s, t0, t1, dt=0.1):
+    """Step the scheduler from t0 to t1, sending every goal it asks for: [(t, action, state)]."""
+    out = []
+    for k in range(int(round((t1 - t0) / dt)) + 1):
+        t = t0 + k * dt
+        action = s.step(t)
+        if action in ("send", "look", "face"):
+            s.goal_sent(t)
+        if action:
+            out.append((round(t, 3), action, s.state))
+    return out
+
+
+def test_search_faces_the_prediction_then_looks_around_then_explores():
+    plan = SearchPlan(start_after=0.5, turn_timeout=2.0, look_around_turns=3)
+    s = ExplorationScheduler(goal_period=5.0, search=plan)
     s.step(0.0); s.goal_sent(0.0)
     s.on_person(1.0, True); assert s.step(1.0) == "cancel"
-    s.on_person(2.0, False)
-    s.on_person(3.0, True)
-    assert s.step(10.0) is None and s.state == s.PERSON_TRACKED
+    s.on_prediction(9.5, 2.0, -1.0)
+    s.on_person(10.0, False)
+    assert s.state == s.SEARCHING and s.target == (2.0, -1.0)
+    assert s.step(10.4) is None                       # start_after not yet over
+    actions = _search(s, 10.5, 30.0)
+    assert actions[0] == (10.5, "face", s.LOOKING_AT_PREDICTION)
+    assert [a for _, a, _ in actions[1:4]] == ["look"] * 3
+    assert [t for t, _, _ in actions[:4]] == [10.5, 12.5, 14.5, 16.5]   # turn_timeout apart
+    assert actions[4] == (18.5, "send", s.EXPLORING)
+    assert actions[5][0] == 23.5                      # then every goal_period
+    s.on_person(30.0, True)
+    assert s.step(30.0) == "cancel" and s.state == s.PERSON_TRACKED
 
 
-def test_scheduler_looks_around_after_losing_a_person_only():
-    s = ExplorationScheduler(goal_period=5.0, resume_after_lost=3.0, look_around_turns=3)
-    assert s.step(0.0) == "send"; s.goal_sent(0.0)          # the very first search: wander
-    s.on_person(1.0, True); s.step(1.0)
-    s.on_person(2.0, False)
-    kinds = []
-    for t in (5.0, 10.0, 15.0, 20.0, 25.0):
-        kinds.append(s.step(t)); s.goal_sent(t)
-    assert kinds == ["look", "look", "look", "send", "send"]
-    s.on_person(26.0, True); s.step(26.0)                   # found, lost again: look again
-    s.on_person(27.0, False)
-    assert s.step(30.0) == "look"
+def test_search_skips_a_stale_prediction_and_follows_the_configured_order():
+    plan = SearchPlan(order=("look_around", "predicted"), start_after=0.0, turn_timeout=1.0,
+                      look_around_turns=1, prediction_max_age=2.0)
+    s = ExplorationScheduler(goal_period=5.0, search=plan)
+    s.on_person(0.0, True); s.step(0.0)
+    s.on_prediction(1.0, 1.0, 1.0)
+    s.on_person(5.0, False)                           # the prediction is 4 s old: not used
+    assert s.target is None
+    assert [a for _, a, _ in _search(s, 5.0, 20.0)] == ["look"]   # no explore: then still
+    assert s.state == s.SEARCHING
+    s.on_person(21.0, True); s.step(21.0)
+    s.on_prediction(21.5, 3.0, 0.0)
+    s.on_person(22.0, False)
+    assert [(a, st) for _, a, st in _search(s, 22.0, 30.0)] == [
+        ("look", s.LOOKING_AROUND), ("face", s.LOOKING_AT_PREDICTION)]
+
+
+def test_search_is_cut_short_when_the_person_is_found():
+    s = ExplorationScheduler(search=SearchPlan(start_after=0.0, turn_timeout=2.0))
+    s.on_person(0.0, True); s.step(0.0)
+    s.on_person(1.0, False)
+    assert s.step(1.0) == "look"; s.goal_sent(1.0)
+    s.on_person(1.5, True)
+    assert s.step(1.5) == "cancel" and s.step(4.0) is None
+
+
+def test_search_plan_checks_its_keys():
+    assert SearchPlan.from_dict(None) == SearchPlan()
+    for bad, match in ((dict(order=["predicted", "wander"]), "order"),
+                       (dict(order="explore"), "order"),
+                       (dict(order=["explore", "explore"]), "order"),
+                       (dict(turn_timeout=0), "turn_timeout"),
+                       (dict(look_around_turns=0), "look_around_turns"),
+                       (dict(start_after=-1), "start_after"),
+                       (dict(spin=True), "spin")):
+        with pytest.raises(ValueError, match=match):
+            SearchPlan.from_dict(bad)
+    with pytest.raises(ValueError, match="search"):
+        SearchPlan.from_dict([1])
+
+
+def test_face_goal_turns_in_place_towards_the_point():
+    goal = face_goal(Pose2D(1.0, 1.0, 0.0), 1.0, 3.0)
+    assert (goal.x, goal.y) == (1.0, 1.0) and goal.yaw == pytest.approx(math.pi / 2)
 
 
 def test_look_around_goal_turns_in_place():
@@ -152,10 +202,8 @@ def test_look_around_goal_turns_in_place():
 def test_scheduler_bad_params():
     with pytest.raises(ValueError):
         ExplorationScheduler(goal_period=0.0)
-    with pytest.raises(ValueError):
-        ExplorationScheduler(resume_after_lost=-1.0)
     with pytest.raises(ValueError, match="look_around_turns"):
-        ExplorationScheduler(look_around_turns=1.5)
+        SearchPlan(look_around_turns=1.5)
 
 
 def test_shipped_config_loads_and_node_config_is_checked():
@@ -166,7 +214,7 @@ def test_shipped_config_loads_and_node_config_is_checked():
     shipped = yaml.safe_load((REPO / "config" / "navigation.yaml").read_text())
     cfg = NavigationGoalsConfig.from_params(shipped)
     assert cfg.goal_period == 5.0 and cfg.goal_frame == "map"
-    assert cfg.resume_after_lost >= 5.0                 # >= reaction's following lost_timeout
+    assert cfg.search_plan().order[0] == "predicted"   # the Kalman prediction is looked at first
     assert isinstance(cfg.generator().sample(), Pose2D)
     for bad, match in ((dict(goal_period=0.0), "goal_period"), (dict(bounds=None), "bounds"),
                        (dict(bounds={"x_min": 0}), "missing"), (dict(margin=5.0), "no room"),

@@ -60,14 +60,25 @@ def test_sitting_and_slow_lying_are_not_falls(drop, seconds):
     assert not any(FALLING_DOWN in s for s in run(KinematicRiskCheck(OPENNI15), xyz))
 
 
-def test_jump_needs_flight_above_the_baseline():
+def test_jump_needs_flight_above_the_baseline_and_a_landing():
     base = standing(3.0)
     t = np.arange(int(0.4 * RATE)) / RATE
     hop = np.column_stack([np.full(len(t), 2.5), np.zeros(len(t)), 0.1 + 4.9 * t * (0.4 - t)])  # 0.2 m
     small = hop.copy()
     small[:, 2] = 0.1 + (small[:, 2] - 0.1) * 0.2                                             # 4 cm
-    assert any(JUMPING in s for s in run(KinematicRiskCheck(OPENNI15), np.vstack([base, hop])))
-    assert not any(JUMPING in s for s in run(KinematicRiskCheck(OPENNI15), np.vstack([base, small])))
+    landed = standing(0.3, seed=1)
+    support = run(KinematicRiskCheck(OPENNI15), np.vstack([base, hop, landed]))
+    assert any(JUMPING in s for s in support)
+    assert not any(JUMPING in s for s in support[:len(base) + len(hop) // 2])   # not before the landing
+    assert not any(JUMPING in s for s in run(KinematicRiskCheck(OPENNI15), np.vstack([base, small, landed])))
+
+
+def test_standing_up_with_inferred_feet_rising_along_is_not_a_jump():
+    """Seated, the tracker infers the hidden feet 0.25 m below the floor; standing up, the
+    torso and the feet rise together by 0.4 m, as in a jump, but the body stays up."""
+    z = np.concatenate([np.full(90, -0.3), np.linspace(-0.3, 0.1, 25), np.full(60, 0.1)])
+    assert not any(JUMPING in s for s in run(KinematicRiskCheck(OPENNI15),
+                                             np.column_stack([np.full(len(z), 2.5), np.zeros(len(z)), z])))
 
 
 @pytest.mark.parametrize("speed, expected", [(0.8, False), (1.4, True)])

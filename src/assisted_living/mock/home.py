@@ -21,8 +21,7 @@ No ROS here; ``nodes/home_sim`` reads the Kinect's pose from tf, calls
   Kinect's every tick, so the frames are exactly what openni_tracker would broadcast.
 * **The person's answers** (:class:`AnswerScript`, :class:`Conversation`): when the robot has
   finished saying its question, the scripted reply is due ``delay`` s later.
-* :class:`RunReport` is the demo's bookkeeping: decisions against the ground truth, the fall,
-  the dialogue, the alert.
+The demo's bookkeeping and checks are in :mod:`assisted_living.home_run`.
 """
 import math
 from dataclasses import dataclass, field
@@ -409,7 +408,8 @@ class SimulatedPerson:
                  if isinstance(noise, dict) else sensor_model(noise))
         result = scenarios.run(script, seed, where=str(path), noise_model=model)
         if lead_in_s > 0:
-            standing = {**script, "segments": [{"activity": STANDING_STILL, "duration": float(lead_in_s)}]}
+            standing = {**script, "segments": [{"activity": STANDING_STILL, "duration": float(lead_in_s)}],
+                        "speech": []}
             result = _with_lead_in(scenarios.run(standing, seed, where=str(path), noise_model=model),
                                    result)
         run_seed = int(script.get("seed", 0) if seed is None else seed)
@@ -623,8 +623,10 @@ class Conversation:
     was heard. ``person_tracked(flag)`` (the simulated tracker's state, each tick) schedules
     the ``when_found`` phrase, which waits until the robot has been silent for ``quiet_s``
     s (a person does not talk over the robot, and the recogniser ignores audio while the
-    robot speaks). ``due(now)`` returns each phrase once ("" replies are silence and are not
-    returned); a reply goes before a pending ``when_found``.
+    robot speaks). ``scripted(text)`` queues a phrase of the scenario's ``speech`` (its
+    ``say:`` events), due under the same quiet rule. ``due(now)`` returns each phrase once
+    ("" replies are silence and are not returned); a reply goes before a scripted phrase,
+    and that before a pending ``when_found``.
     """
 
     def __init__(self, script: AnswerScript, dedupe_s: float = 2.0, end_timeout: float = 3.0,
@@ -645,6 +647,7 @@ class Conversation:
         self._found_phrase_at: Optional[float] = None
         self._found_repeats_left = 0
         self.quiet_s = float(quiet_s)
+        self._scripted: List[str] = []
         self._robot_speaking = False
         self._robot_quiet_since = -math.inf
 
@@ -681,11 +684,18 @@ class Conversation:
             self._found_phrase_at = None
         self._tracked = tracked
 
+    def scripted(self, text: str) -> None:
+        """The scenario has the person say ``text`` now (a ``say:`` event, e.g. "follow me");
+        it is due once the robot is quiet."""
+        self._scripted.append(text)
+
     def due(self, now: float) -> Optional[str]:
         reply = self._due_reply(now)
         if reply is not None or self._pending is not None:
             return reply or None
         quiet = not self._robot_speaking and now - self._robot_quiet_since >= self.quiet_s
+        if self._scripted and quiet:
+            return self._scripted.pop(0)
         if self._found_phrase_at is not None and now >= self._found_phrase_at and quiet:
             retry = self._found_repeats_left > 0 and self._tracked
             self._found_repeats_left -= 1
@@ -799,205 +809,7 @@ class HomeSimConfig:
         return cfg
 
 
-# -- the demo's bookkeeping ---------------------------------------------------------------
-@dataclass
-class DecisionRecord:
-    time: float            # when it was received
-    label: str
-    truth: str             # majority ground truth over its window ("" if unknown)
-    comparable: bool       # the truth is one of the model's classes
-    early: bool
-    confidence: float
-
-
-class RunReport:
-    """What the demo monitor saw, with the figures of its final summary.
-
-    Every ``on_*`` takes ``now`` (s, the ROS clock the stamps are on). Ground truth arrives
-    as changes (``on_ground_truth``); a decision is compared with the commonest true label
-    over its window [window_start, window_end]; decisions whose truth is not a class of the
-    model (transitions such as "standing up") are not comparable.
-    """
-
-    def __init__(self, question: str = "Do you need help?", fall_label: str = FALLING_DOWN):
-        self.question = _normalise(question)
-        self.fall_label = fall_label
-        self.start: Optional[float] = None
-        self.truth: List[Tuple[float, str]] = []
-        self.decisions: List[DecisionRecord] = []
-        self.events: List[Tuple[float, str]] = []
-        self.robot_said: List[Tuple[float, str]] = []
-        self.person_said: List[Tuple[float, str]] = []
-        self.heard: List[Tuple[float, str]] = []
-        self.alerts: List[Tuple[float, str, bool]] = []
-        self.goals: List[float] = []
-        self.tracked_times: List[float] = []
-        self.reaction_states: List[Tuple[float, str]] = []
-
-    def begin(self, now: float) -> None:
-        self.start = now
-
-    def on_ground_truth(self, label: str, now: float) -> None:
-        if not self.truth or self.truth[-1][1] != label:
-            self.truth.append((now, label))
-
-    def on_event(self, name: str, now: float) -> None:
-        self.events.append((now, name))
-
-    def on_tracked(self, now: float) -> None:
-        self.tracked_times.append(now)
-
-    def on_goal(self, now: float) -> None:
-        self.goals.append(now)
-
-    def on_robot_said(self, text: str, now: float) -> None:
-        self.robot_said.append((now, text))
-
-    def on_person_said(self, text: str, now: float) -> None:
-        self.person_said.append((now, text))
-
-    def on_heard(self, text: str, now: float) -> None:
-        self.heard.append((now, text))
-
-    def on_alert(self, incident_id: str, acknowledged: bool, now: float) -> None:
-        self.alerts.append((now, incident_id, acknowledged))
-
-    def on_reaction_state(self, state: str, now: float) -> None:
-        if not self.reaction_states or self.reaction_states[-1][1] != state:
-            self.reaction_states.append((now, state))
-
-    def truth_over(self, t0: float, t1: float) -> str:
-        """The ground-truth label that covered most of [t0, t1] ("" if none is known)."""
-        if not self.truth:
-            return ""
-        t1 = max(t1, t0)
-        cover: Dict[str, float] = {}
-        for k, (since, label) in enumerate(self.truth):
-            until = self.truth[k + 1][0] if k + 1 < len(self.truth) else math.inf
-            overlap = min(until, t1) - max(since, t0)
-            if overlap > 0 or (t0 == t1 and since <= t0 < until):
-                cover[label] = cover.get(label, 0.0) + max(overlap, 0.0)
-        return max(cover, key=cover.get) if cover else ""
-
-    def truth_at(self, t: float) -> str:
-        label = ""
-        for since, value in self.truth:
-            if since <= t:
-                label = value
-        return label
-
-    def on_decision(self, label: str, window_start: float, window_end: float, classes,
-                    early: bool, confidence: float, now: float) -> DecisionRecord:
-        truth = self.truth_over(window_start, window_end)
-        record = DecisionRecord(now, label, truth, truth in set(classes), bool(early),
-                                float(confidence))
-        self.decisions.append(record)
-        return record
-
-    def fall_onset(self) -> Optional[float]:
-        """The first fall: the scenario's fall_onset event, else the truth turning to a fall."""
-        for t, name in self.events:
-            if name == "fall_onset":
-                return t
-        for t, label in self.truth:
-            if label == self.fall_label:
-                return t
-        return None
-
-    def summary(self, journal_records: SequenceType[Mapping] = ()) -> Dict:
-        comparable = [d for d in self.decisions if d.comparable]
-        agree = sum(d.label == d.truth for d in comparable)
-        onset = self.fall_onset()
-        out = {
-            "goals": len(self.goals),
-            "first_goal_s": self._since_start(self.goals[0]) if self.goals else None,
-            "found_s": self._since_start(self.tracked_times[0]) if self.tracked_times else None,
-            "decisions": len(self.decisions), "comparable_decisions": len(comparable),
-            "agreeing_decisions": agree,
-            "agreement": agree / len(comparable) if comparable else None,
-            "fall_onset_s": self._since_start(onset) if onset is not None else None,
-            "fall_decision_latency_s": None, "question_latency_s": None,
-            "person_replies": [text for _, text in self.person_said],
-            "heard": [text for _, text in self.heard],
-            "alerts": len({i for _, i, ack in self.alerts if not ack}),
-            "alerts_before_fall": len({i for t, i, ack in self.alerts
-                                       if not ack and (onset is None or t < onset)}),
-            "false_fall_decisions": sum(1 for d in self.decisions if d.label == self.fall_label
-                                        and (onset is None or d.time < onset)),
-            "questions_before_fall": sum(1 for t, text in self.robot_said
-                                         if _normalise(text) == self.question
-                                         and (onset is None or t < onset)),
-            "incidents_journaled": sum(1 for r in journal_records if r.get("type") == "incident"
-                                       and (self.start is None or r.get("time", 0) >= self.start - 1)),
-        }
-        if onset is not None:
-            falls = [d.time for d in self.decisions if d.label == self.fall_label and d.time >= onset]
-            asked = [t for t, text in self.robot_said
-                     if t >= onset and _normalise(text) == self.question]
-            out["fall_decision_latency_s"] = falls[0] - onset if falls else None
-            out["question_latency_s"] = asked[0] - onset if asked else None
-        return out
-
-    def _since_start(self, t: float) -> float:
-        return t - (self.start if self.start is not None else 0.0)
-
-
-def judge(summary: Mapping, expect_alert: bool = True) -> List[str]:
-    """What went wrong in a run (empty: success): the person must be found and decisions
-    must flow; after a fall, "falling down" must be decided, the question asked, and an alert
-    raised and journaled (``expect_alert``) or not (the reply was "no")."""
-    problems = []
-    if summary.get("found_s") is None:
-        problems.append("the robot never found the person")
-    elif not summary.get("decisions"):
-        problems.append("classifica made no decision")
-    if summary.get("fall_onset_s") is not None:
-        if summary.get("fall_decision_latency_s") is None:
-            problems.append("the fall was not recognised")
-        if summary.get("question_latency_s") is None:
-            problems.append("the robot did not ask whether help was needed")
-        if expect_alert and not summary.get("alerts", 0) - summary.get("alerts_before_fall", 0):
-            problems.append("no alert was raised")
-        if expect_alert and not summary.get("incidents_journaled"):
-            problems.append("no incident was journaled")
-        if not expect_alert and summary.get("alerts", 0) - summary.get("alerts_before_fall", 0):
-            problems.append("an alert was raised although the person said no")
-    if summary.get("alerts_before_fall"):
-        problems.append("an alert was raised although the person had not fallen")
-    return problems
-
-
-def format_summary(summary: Mapping) -> List[str]:
-    """The final summary as lines of text."""
-    def sec(key):
-        value = summary.get(key)
-        return "-" if value is None else f"{value:.2f} s"
-
-    agreement = summary.get("agreement")
-    lines = [
-        f"exploration goals: {summary.get('goals', 0)} (first at {sec('first_goal_s')}); "
-        f"person found at {sec('found_s')}",
-        f"decisions: {summary.get('decisions', 0)}; against the ground truth "
-        + (f"{summary['agreeing_decisions']}/{summary['comparable_decisions']} agree "
-           f"({100 * agreement:.1f}%)" if agreement is not None else "none comparable"),
-    ]
-    if summary.get("fall_onset_s") is None:
-        lines.append("fall: none in this run")
-    else:
-        lines.append(f"fall: onset at {sec('fall_onset_s')}; 'falling down' decided after "
-                     f"{sec('fall_decision_latency_s')}; 'Do you need help?' after "
-                     f"{sec('question_latency_s')} from the onset")
-    lines.append(f"false alarms: {summary.get('false_fall_decisions', 0)} 'falling down' decisions "
-                 f"and {summary.get('questions_before_fall', 0)} questions while the person had not fallen")
-    lines.append(f"dialogue: the person said {summary.get('person_replies', [])}, the recogniser "
-                 f"heard {summary.get('heard', [])}")
-    lines.append(f"alerts raised: {summary.get('alerts', 0)}; incidents journaled: "
-                 f"{summary.get('incidents_journaled', 0)}")
-    return lines
-
-
 __all__ = ["KINECT_FOV_H_DEG", "KINECT_FOV_V_DEG", "KINECT_RANGE_M", "SensorView", "KinectSpec",
            "segment_hits_box", "furniture_from_dicts", "occupancy_grid", "Placement",
            "body_rotations", "SimulatedPerson", "HomeTick", "HomeSimulator", "AnswerScript",
-           "Conversation", "PersonConfig", "HomeSimConfig", "DecisionRecord", "RunReport",
-           "judge", "format_summary"]
+           "Conversation", "PersonConfig", "HomeSimConfig"]

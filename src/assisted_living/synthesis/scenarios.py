@@ -36,7 +36,8 @@ from .sensor import SensorModel, SensorPose
 from .subjects import Subject, draw_subject
 
 _TOP_KEYS = {"name", "description", "seed", "subject", "sensor", "person", "area", "noise",
-             "joint_model", "segments"}
+             "joint_model", "segments", "speech"}
+SPEECH_EVENT = "say:"       # event name prefix of a scripted phrase: ``say:<phrase>``
 
 
 class ScenarioError(ValueError):
@@ -122,6 +123,23 @@ def validate(script: Dict, where: str = "scenario") -> None:
         bad = [k for k in options if k not in allowed] if not accepts_any else []
         if bad:
             _err(here, f"{activity!r} has no option {bad}; options: {allowed or 'none'}")
+    speech = script.get("speech", [])
+    if not isinstance(speech, list):
+        _err(f"{where}: speech", "must be a list of {segment, text, after_s}")
+    for i, line in enumerate(speech):
+        here = f"{where}: speech[{i}]"
+        if not isinstance(line, dict) or set(line) - {"segment", "text", "after_s"} \
+                or not {"segment", "text"} <= set(line):
+            _err(here, "needs segment (an index into segments) and text, and may give after_s")
+        segment = line["segment"]
+        if isinstance(segment, bool) or not isinstance(segment, int) \
+                or not 0 <= segment < len(segments):
+            _err(f"{here}.segment", f"must be an index into segments (0..{len(segments) - 1})")
+        text = line["text"]
+        if not isinstance(text, str) or not text.strip() \
+                or not all(c.isalpha() or c in " '" for c in text):
+            _err(f"{here}.text", f"must be words (letters, spaces, apostrophes), not {text!r}")
+        _number(f"{here}.after_s", line.get("after_s", 0.0), 0.0, 3600.0)
 
 
 def _subject(spec: Dict, where: str) -> Subject:
@@ -168,7 +186,13 @@ def run(script: Dict, seed: Optional[int] = None, where: str = "scenario",
     b = make_builder(subject, joint_model, rng, calibration,
                      (float(person["x"]), float(person["y"])), np.radians(float(person["yaw_deg"])),
                      area, RATE_HZ)
+    speech = {}
+    for line in script.get("speech", []):
+        speech.setdefault(line["segment"], []).append(line)
     for i, seg in enumerate(script["segments"]):
+        for line in speech.get(i, []):   # the person speaks, e.g. "follow me" (the home simulator)
+            b.event(SPEECH_EVENT + " ".join(line["text"].split()),
+                    b.frames(float(line.get("after_s", 0.0))) if line.get("after_s") else 0)
         options = {k: v for k, v in seg.items() if k not in ("activity", "duration")}
         if "waypoints" in options:
             try:
