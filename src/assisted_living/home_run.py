@@ -484,9 +484,15 @@ def plot_timeline(path, report: RunReport) -> pathlib.Path:
     fig, (top, lanes) = plt.subplots(2, 1, figsize=(13, 7), sharex=True,
                                      gridspec_kw={"height_ratios": [2.2, 1.6]})
     if report.posteriors:
-        times = [t - t0 for t, _ in report.posteriors]
+        times, rows = [], []
+        for t, p in report.posteriors:       # a gap (nobody tracked) breaks the lines
+            if times and t - t0 - times[-1] > 0.5:
+                times.append(math.nan)
+                rows.append([math.nan] * len(classes))
+            times.append(t - t0)
+            rows.append(p)
         for i, c in enumerate(classes):
-            top.plot(times, [p[i] for _, p in report.posteriors], color=colour[c], lw=1, label=c)
+            top.plot(times, [p[i] for p in rows], color=colour[c], lw=1, label=c)
     for since, until, label in report.truth_runs():
         if label in colour:
             top.axvspan(since - t0, until - t0, ymin=0.97, ymax=1.0, color=colour[label], lw=0)

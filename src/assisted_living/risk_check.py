@@ -29,8 +29,8 @@ single-frame tracker glitches):
   and both feet are ``jump_feet_rise_m`` or more above theirs (standing up from a bend or
   a chair raises the torso, a step or a kick one foot, only a jump both), and on a later
   frame of that second the torso is back within half of ``jump_rise_m`` of that median
-  (a person who stood up stays up; on a seated person the tracker infers the hidden feet
-  tens of cm off, and they rise with the body). Not supported while a foot is not tracked.
+  (a person who stood up stays up; on a seated person a tracker may infer the hidden feet
+  tens of cm off, and they then rise with the body). Not supported while a foot is not tracked.
 - **running**: over some ``speed_span_s`` within the last ``run_within_s`` the torso moved
   horizontally at ``run_speed_mps`` or more (faster than the people this robot serves
   walk: 0.6-1.0 m/s at home; running indoors, with turns, is 1.3-2.5 m/s).
@@ -206,8 +206,8 @@ class KinematicRiskCheck:
                 feet_up = (feet[last] - feet_base >= self.jump_feet_rise_m).all(axis=1)
             up = np.flatnonzero(torso_up & feet_up)
             # ... and the landing: the torso back within half the rise of the baseline after
-            # it (standing up from a chair raises the body, and NiTE's inferred feet with it,
-            # but it stays up)
+            # it (standing up from a chair raises the body, and inferred feet with it, but it
+            # stays up)
             if len(up) and (z[last][up[0]:] - np.median(z[base]) < self.jump_rise_m / 2).any():
                 supported.add(activities.JUMPING)
         # running: horizontal torso speed over speed_span_s

@@ -25,11 +25,10 @@ The demo's bookkeeping and checks are in :mod:`assisted_living.home_run`.
 """
 import math
 from dataclasses import dataclass, field
-from typing import Dict, List, Mapping, Optional, Sequence as SequenceType, Tuple
+from typing import List, Mapping, Optional, Sequence as SequenceType, Tuple
 
 import numpy as np
 
-from ..activities import FALLING_DOWN
 from ..navigation import RoomBounds
 from ..params import check_number, reject_unknown
 from ..sequence_io import Sequence
