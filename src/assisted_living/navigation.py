@@ -201,7 +201,8 @@ class SearchPlan:
     * ``predicted``: turn in place to face where the follower's Kalman filter predicted the
       person (``follower/predicted_person``, one second ahead, thesis section 4.5), if
       that prediction is at most ``prediction_max_age`` s old at the loss (else skipped);
-    * ``look_around``: ``look_around_turns`` turns in place, of a full turn's share each;
+    * ``look_around``: ``look_around_turns`` turns in place, of a full turn's share each,
+      towards the side where the person was last predicted;
     * ``explore``: random exploration (thesis section 4.3), until the person is found.
 
     Each turn has ``turn_timeout`` s (the turn and a look) to find the person before the
@@ -274,11 +275,26 @@ class ExplorationScheduler:
         self._cancel_pending = False
         self._steps: list = []
         self._turns_left = 0
+        self._look_side: Optional[float] = None
 
     def on_prediction(self, t: float, x: float, y: float) -> None:
         """The person's predicted position (goal frame), as of time ``t``."""
         if math.isfinite(x) and math.isfinite(y):
             self._prediction = (t, float(x), float(y))
+
+    @property
+    def last_seen(self) -> Optional[Tuple[float, float]]:
+        """The newest predicted position whatever its age."""
+        return None if self._prediction is None else self._prediction[1:]
+
+    def look_side(self, robot: Pose2D) -> float:
+        """Which way this search looks around: +1 counter-clockwise, -1 clockwise when the
+        person was last predicted on the robot's right. Chosen at the search's first look
+        and kept (turning past that point must not reverse the sweep)."""
+        if self._look_side is None:
+            seen = self.last_seen
+            self._look_side = -1.0 if seen is not None and robot.to_local(*seen)[1] < 0 else 1.0
+        return self._look_side
 
     def on_person(self, t: float, present: bool) -> None:
         """A person is tracked (or the follower steps aside) / no longer is."""
@@ -295,6 +311,7 @@ class ExplorationScheduler:
             self.target = self._prediction[1:] if fresh else None
             self._steps = [s for s in self.search.order if s != "predicted" or fresh]
             self._last_goal_time = None
+            self._look_side = None
 
     def _next_step(self) -> None:
         step = self._steps.pop(0) if self._steps else None
@@ -331,11 +348,12 @@ class ExplorationScheduler:
         self._turns_left = max(0, self._turns_left - 1)
 
 
-def look_around_goal(robot: Pose2D, turns: int) -> Pose2D:
-    """The robot's own position, turned by 1/``turns`` of a full turn (counter-clockwise)."""
+def look_around_goal(robot: Pose2D, turns: int, side: float = 1.0) -> Pose2D:
+    """The robot's own position, turned by 1/``turns`` of a full turn, counter-clockwise
+    (``side`` +1) or clockwise (-1)."""
     if turns < 1:
         raise ValueError(f"turns must be >= 1, got {turns}")
-    return Pose2D(robot.x, robot.y, wrap_angle(robot.yaw + 2.0 * math.pi / turns))
+    return Pose2D(robot.x, robot.y, wrap_angle(robot.yaw + math.copysign(2.0 * math.pi / turns, side)))
 
 
 def face_goal(robot: Pose2D, x: float, y: float) -> Pose2D:

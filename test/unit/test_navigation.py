@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from assisted_living.navigation import (ExplorationScheduler, FreeCells, Pose2D, SearchPlan, face_goal,
+                                        look_around_goal,
                                         RandomGoalGenerator, RoomBounds, quaternion_from_yaw,
                                         wrap_angle, yaw_from_quaternion)
 
@@ -183,6 +184,24 @@ def test_search_plan_checks_its_keys():
             SearchPlan.from_dict(bad)
     with pytest.raises(ValueError, match="search"):
         SearchPlan.from_dict([1])
+
+
+def test_look_around_turns_towards_where_the_person_was_last_seen_and_keeps_that_way():
+    robot = Pose2D(0.0, 0.0, 0.0)
+    assert look_around_goal(robot, 4).yaw == pytest.approx(math.pi / 2)
+    assert look_around_goal(robot, 4, side=-1.0).yaw == pytest.approx(-math.pi / 2)
+    s = ExplorationScheduler()
+    assert s.look_side(robot) == 1.0                 # nothing known: counter-clockwise
+    s.on_prediction(0.0, 3.0, -1.0)                  # last predicted on the right
+    s.on_person(0.0, True)
+    s.on_person(100.0, False)                        # far too old to face, still a side
+    assert s.target is None and s.last_seen == (3.0, -1.0)
+    assert s.look_side(robot) == -1.0
+    assert s.look_side(Pose2D(0.0, 0.0, -2.0)) == -1.0   # turned past it: the sweep goes on
+    s.on_person(101.0, True)
+    s.on_prediction(101.0, 3.0, 1.0)
+    s.on_person(102.0, False)                        # a new search chooses again
+    assert s.look_side(robot) == 1.0
 
 
 def test_face_goal_turns_in_place_towards_the_point():
