@@ -15,6 +15,7 @@ Frames follow REP 105: goals are in a world-fixed frame (``map`` when a map exis
 ``odom``); yaw is about z, counter-clockwise from x, in radians.
 """
 import math
+from collections import deque
 from dataclasses import dataclass, fields
 from typing import Optional, Sequence as SequenceType, Tuple
 
@@ -276,11 +277,15 @@ class ExplorationScheduler:
         self._steps: list = []
         self._turns_left = 0
         self._look_side: Optional[float] = None
+        self._track = deque(maxlen=60)        # the newest predictions (about 3 s at 20 Hz)
 
     def on_prediction(self, t: float, x: float, y: float) -> None:
         """The person's predicted position (goal frame), as of time ``t``."""
         if math.isfinite(x) and math.isfinite(y):
+            if self._prediction is not None and t - self._prediction[0] > self.search.prediction_max_age:
+                self._track.clear()            # a new stretch of predictions
             self._prediction = (t, float(x), float(y))
+            self._track.append(self._prediction)
 
     @property
     def last_seen(self) -> Optional[Tuple[float, float]]:
@@ -288,12 +293,24 @@ class ExplorationScheduler:
         return None if self._prediction is None else self._prediction[1:]
 
     def look_side(self, robot: Pose2D) -> float:
-        """Which way this search looks around: +1 counter-clockwise, -1 clockwise when the
-        person was last predicted on the robot's right. Chosen at the search's first look
-        and kept (turning past that point must not reverse the sweep)."""
+        """Which way this search looks around: +1 counter-clockwise, -1 clockwise. The way the
+        person was last moving round the robot (the sign of r x v, r from the robot to their
+        newest prediction, v from the predictions of the last second) when they moved at 0.1
+        m/s or more, else the side of the robot they were last predicted on; counter-clockwise
+        when nothing is known. Chosen at the search's first look and kept (turning past that
+        point must not reverse the sweep)."""
         if self._look_side is None:
-            seen = self.last_seen
-            self._look_side = -1.0 if seen is not None and robot.to_local(*seen)[1] < 0 else 1.0
+            side = 1.0
+            if self._prediction is not None:
+                t1, x1, y1 = self._prediction
+                old = [p for p in self._track if t1 - p[0] >= 0.3]
+                rx, ry = x1 - robot.x, y1 - robot.y
+                if old and math.hypot(x1 - old[-1][1], y1 - old[-1][2]) >= 0.1 * (t1 - old[-1][0]):
+                    t0, x0, y0 = old[-1]
+                    side = -1.0 if rx * (y1 - y0) - ry * (x1 - x0) < 0 else 1.0
+                else:
+                    side = -1.0 if robot.to_local(x1, y1)[1] < 0 else 1.0
+            self._look_side = side
         return self._look_side
 
     def on_person(self, t: float, present: bool) -> None:
@@ -301,6 +318,7 @@ class ExplorationScheduler:
         if present:
             if self.state != self.PERSON_TRACKED:
                 self._cancel_pending = True
+                self._track.clear()             # found (again): their motion from now on
             self.state = self.PERSON_TRACKED
             self._lost_since = None
         elif self.state == self.PERSON_TRACKED:

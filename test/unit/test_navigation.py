@@ -186,22 +186,33 @@ def test_search_plan_checks_its_keys():
         SearchPlan.from_dict([1])
 
 
-def test_look_around_turns_towards_where_the_person_was_last_seen_and_keeps_that_way():
+def test_look_around_follows_the_way_the_person_moved_round_the_robot_and_keeps_it():
     robot = Pose2D(0.0, 0.0, 0.0)
     assert look_around_goal(robot, 4).yaw == pytest.approx(math.pi / 2)
     assert look_around_goal(robot, 4, side=-1.0).yaw == pytest.approx(-math.pi / 2)
     s = ExplorationScheduler()
     assert s.look_side(robot) == 1.0                 # nothing known: counter-clockwise
-    s.on_prediction(0.0, 3.0, -1.0)                  # last predicted on the right
+    s.reset()
+    # Passing on the robot's left (y = 1), walking towards -x: round the robot
+    # counter-clockwise, although the newest prediction is behind it.
     s.on_person(0.0, True)
-    s.on_person(100.0, False)                        # far too old to face, still a side
+    for k in range(21):
+        s.on_prediction(k * 0.05, 0.5 - 0.4 * k * 0.05, 1.0)
+    s.on_person(1.0, False)
+    assert s.look_side(Pose2D(0.0, 0.0, math.pi)) == 1.0
+    assert s.look_side(Pose2D(0.0, 0.0, -2.0)) == 1.0    # kept for the whole search
+    # The same walk on the right (y = -1): clockwise.
+    s.on_person(2.0, True)
+    for k in range(21):
+        s.on_prediction(2.0 + k * 0.05, 0.5 - 0.4 * k * 0.05, -1.0)
+    s.on_person(3.0, False)
+    assert s.look_side(Pose2D(0.0, 0.0, math.pi)) == -1.0
+    # Standing still on the right, too old to face: still the side to look to first.
+    s.on_person(4.0, True)
+    s.on_prediction(4.0, 3.0, -1.0)
+    s.on_person(100.0, False)
     assert s.target is None and s.last_seen == (3.0, -1.0)
     assert s.look_side(robot) == -1.0
-    assert s.look_side(Pose2D(0.0, 0.0, -2.0)) == -1.0   # turned past it: the sweep goes on
-    s.on_person(101.0, True)
-    s.on_prediction(101.0, 3.0, 1.0)
-    s.on_person(102.0, False)                        # a new search chooses again
-    assert s.look_side(robot) == 1.0
 
 
 def test_face_goal_turns_in_place_towards_the_point():
