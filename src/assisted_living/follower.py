@@ -347,7 +347,8 @@ class PersonFollower:
         self.reset()
 
     def on_tracking(self, tracked: bool, user_id: Optional[int] = None) -> None:
-        """A tracking state: LOST stops everything; a new user restarts the filter."""
+        """A tracking state: LOST stops everything but a step aside under way; a new user
+        restarts the filter."""
         self.tracking = bool(tracked)
         if tracked:
             self._set_user(user_id)

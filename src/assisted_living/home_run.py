@@ -12,10 +12,12 @@ from dataclasses import dataclass
 from typing import Dict, List, Mapping, Optional, Sequence as SequenceType, Tuple
 
 from .activities import FALLING_DOWN, JUMPING
+from .follower import FollowerParams
+from .online import ClassificaConfig
 from .sequence_io import atomic_write_text
+from .speech.vocabulary import normalise_phrase
 
-FOLLOW_DISTANCE_M = 2.5           # the goal (thesis): config/follower.yaml's follow_distance
-FOLLOW_DISTANCE_TOLERANCE_M = 0.3
+FOLLOW_DISTANCE_TOLERANCE_M = 0.3  # around the follower's own follow_distance
 MIN_FOLLOW_DISTANCE_M = 1.2
 MIN_TRACKED_FRACTION = 0.90
 MAX_QUESTION_LATENCY_S = 2.0
@@ -23,11 +25,6 @@ MAX_REVERSE_SPEED = 0.01          # m/s of odometry noise allowed before a motio
 WARN_GRACE_S = 10.0               # s after the jump during which its warning still counts
 APPROACH_SPEED_MPS = 0.2          # a person closing in faster than this sets the distance, not the robot
 FOLLOW_MODES = ("following", "facing")
-
-
-def _normalise(text: str) -> str:
-    from .speech.vocabulary import normalise_phrase
-    return normalise_phrase(text)
 
 
 @dataclass
@@ -60,17 +57,22 @@ class RunReport:
     commonest true label over its window [window_start, window_end]; decisions whose truth
     is not a class of the model (transitions such as "standing up") are not comparable.
     ``warnings``: activity -> the reaction table's warning text (the jump's is checked);
-    ``follow_phrases``: what the person says to be followed.
+    ``follow_phrases``: what the person says to be followed; ``window_s`` and
+    ``follow_distance``: classifica's decision window and the follower's distance, as the
+    nodes run with them.
     """
 
     def __init__(self, question: str = "Do you need help?", fall_label: str = FALLING_DOWN,
-                 warnings: Optional[Mapping[str, str]] = None, window_s: float = 5.0,
-                 follow_phrases: SequenceType[str] = ("follow me", "please follow me")):
-        self.question = _normalise(question)
+                 warnings: Optional[Mapping[str, str]] = None,
+                 window_s: float = ClassificaConfig.window_s,
+                 follow_phrases: SequenceType[str] = ("follow me", "please follow me"),
+                 follow_distance: float = FollowerParams.follow_distance):
+        self.follow_distance = float(follow_distance)
+        self.question = normalise_phrase(question)
         self.fall_label = fall_label
-        self.warnings = {k: _normalise(v) for k, v in (warnings or {}).items()}
+        self.warnings = {k: normalise_phrase(v) for k, v in (warnings or {}).items()}
         self.window_s = float(window_s)
-        self.follow_phrases = {_normalise(p) for p in follow_phrases}
+        self.follow_phrases = {normalise_phrase(p) for p in follow_phrases}
         self.start: Optional[float] = None
         self.truth: List[Tuple[float, str]] = []
         self.decisions: List[DecisionRecord] = []
@@ -263,7 +265,7 @@ class RunReport:
             "false_fall_decisions": sum(1 for d in self.decisions if d.label == self.fall_label
                                         and (onset is None or d.time < onset)),
             "questions_before_fall": sum(1 for t, text in self.robot_said
-                                         if _normalise(text) == self.question
+                                         if normalise_phrase(text) == self.question
                                          and (onset is None or t < onset)),
             "incidents_journaled": sum(1 for r in journal_records if r.get("type") == "incident"
                                        and (self.start is None or r.get("time", 0) >= self.start - 1)),
@@ -275,7 +277,8 @@ class RunReport:
             "reacquisition_max_s": max(closed) if closed else None,
             "activities": self._activities(),
             "jump_warned": self._jump_warned(),
-            "follow_requested": any(_normalise(t) in self.follow_phrases for _, t in self.person_said),
+            "follow_distance_goal_m": self.follow_distance,
+            "follow_requested": any(normalise_phrase(t) in self.follow_phrases for _, t in self.person_said),
             "follow_samples": len(held),
             "follow_distance_mean_m": statistics.fmean(held) if held else None,
             "follow_distance_min_m": min(keep) if keep else None,
@@ -287,7 +290,7 @@ class RunReport:
         if onset is not None:
             falls = [d.time for d in self.decisions if d.label == self.fall_label and d.time >= onset]
             asked = [t for t, text in self.robot_said
-                     if t >= onset and _normalise(text) == self.question]
+                     if t >= onset and normalise_phrase(text) == self.question]
             out["fall_decision_latency_s"] = falls[0] - onset if falls else None
             out["question_latency_s"] = asked[0] - onset if asked else None
         return out
@@ -312,7 +315,7 @@ class RunReport:
         text = self.warnings.get(JUMPING)
         if not jumps or not text:
             return None
-        return any(_normalise(said) == text and a <= t <= b + WARN_GRACE_S
+        return any(normalise_phrase(said) == text and a <= t <= b + WARN_GRACE_S
                    for t, said in self.robot_said for a, b in jumps)
 
     def _since_start(self, t: float) -> float:
@@ -365,9 +368,10 @@ def checks(summary: Mapping, expect_alert: bool = True) -> List[Check]:
                          "warned" if summary["jump_warned"] else "no warning"))
     if summary.get("follow_requested"):
         mean, low = summary.get("follow_distance_mean_m"), summary.get("follow_distance_min_m")
-        ok = (mean is not None and abs(mean - FOLLOW_DISTANCE_M) <= FOLLOW_DISTANCE_TOLERANCE_M
+        goal = summary.get("follow_distance_goal_m", FollowerParams.follow_distance)
+        ok = (mean is not None and abs(mean - goal) <= FOLLOW_DISTANCE_TOLERANCE_M
               and low >= MIN_FOLLOW_DISTANCE_M)
-        out.append(Check(f"following distance {FOLLOW_DISTANCE_M} +- {FOLLOW_DISTANCE_TOLERANCE_M} m, "
+        out.append(Check(f"following distance {goal:g} +- {FOLLOW_DISTANCE_TOLERANCE_M} m, "
                          f"never under {MIN_FOLLOW_DISTANCE_M} m", ok,
                          "never followed" if mean is None else
                          f"mean {mean:.2f} m over {summary['follow_samples']} samples (without "

@@ -212,8 +212,8 @@ class SearchPlan:
 
     order: Tuple[str, ...] = SEARCH_STEPS
     start_after: float = 0.5
-    turn_timeout: float = 3.0
-    look_around_turns: int = 3
+    turn_timeout: float = 2.0
+    look_around_turns: int = 7          # 51 degrees each: less than the Kinect's 57
     prediction_max_age: float = 2.0
 
     def __post_init__(self):

@@ -173,3 +173,16 @@ def test_the_report_folder(tmp_path):
     md = (tmp_path / "report" / "summary.md").read_text()
     assert "FAILED" in md and "| standing still | 10.0 | **no** |" in md
     assert (tmp_path / "report" / "incidents.jsonl").read_text() == journal.read_text()
+
+
+def test_the_following_distance_goal_is_the_followers_own():
+    report = RunReport(follow_distance=2.0)
+    report.begin(0.0)
+    report.on_person_said("follow me", 0.0)
+    report.on_follower_state("following", 0.0)
+    for k in range(50):
+        report.on_state(_sample(k * 0.1, True, person=(2.6, 0.0)))
+    s = report.summary()
+    assert s["follow_distance_goal_m"] == 2.0
+    assert any(p.startswith("following distance 2 +- 0.3 m") for p in judge(s))   # 2.6 is 0.6 off
+    assert RunReport().summary()["follow_distance_goal_m"] == 2.5                  # FollowerParams'

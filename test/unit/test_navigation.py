@@ -245,6 +245,7 @@ def test_shipped_config_loads_and_node_config_is_checked():
     cfg = NavigationGoalsConfig.from_params(shipped)
     assert cfg.goal_period == 5.0 and cfg.goal_frame == "map"
     assert cfg.search_plan().order[0] == "predicted"   # the Kalman prediction is looked at first
+    assert cfg.search_plan() == SearchPlan()           # the YAML states the library defaults
     assert isinstance(cfg.generator().sample(), Pose2D)
     for bad, match in ((dict(goal_period=0.0), "goal_period"), (dict(bounds=None), "bounds"),
                        (dict(bounds={"x_min": 0}), "missing"), (dict(margin=5.0), "no room"),

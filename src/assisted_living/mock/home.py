@@ -33,6 +33,7 @@ from ..navigation import RoomBounds
 from ..params import check_number, reject_unknown
 from ..sequence_io import Sequence
 from ..skeleton import OPENNI15
+from ..speech.vocabulary import normalise_phrase
 from ..synthesis.sensor import FOV_H_DEG, FOV_V_DEG
 from ..tracking import DEFAULT_SENSOR_FRAME, SIDES, quaternion_matrix
 from .fake_tracker import FakeTracker, SimulatedUser, TfTransform
@@ -42,11 +43,6 @@ KINECT_FOV_V_DEG = FOV_V_DEG      # 43 degrees
 KINECT_RANGE_M = (0.8, 4.5)
 START_MODES = ("when_found", "at_start")
 ANSWER_INPUTS = ("audio", "wav")
-
-
-def _normalise(text: str) -> str:
-    from ..speech.vocabulary import normalise_phrase
-    return normalise_phrase(text)
 
 
 # -- the Kinect ---------------------------------------------------------------------------
@@ -588,7 +584,7 @@ class AnswerScript:
                 raise ValueError(f"~answers/{name} must be a non-empty list of strings (\"\" = "
                                  f"silence), not {value!r}")
             object.__setattr__(self, name, replies)
-        if not isinstance(self.question, str) or not _normalise(self.question):
+        if not isinstance(self.question, str) or not normalise_phrase(self.question):
             raise ValueError(f"~answers/question must be a sentence, not {self.question!r}")
         check_number("answers/delay", self.delay, 0)
         if not isinstance(self.when_found, str):
@@ -637,7 +633,7 @@ class Conversation:
         self.estimate = float((estimate or estimate_speech_duration)(script.question))
         self.questions = 0
         self._asked = {True: 0, False: 0}
-        self._question = _normalise(script.question)
+        self._question = normalise_phrase(script.question)
         self._heard_at: Optional[float] = None
         self._ended_at: Optional[float] = None
         self._pending: Optional[int] = None
@@ -652,10 +648,10 @@ class Conversation:
 
     def robot_said(self, text: str, now: float, fallen: bool = True) -> bool:
         """The robot said ``text``; True when it is the question (a new one)."""
-        if self.script.when_found_until and _normalise(text) == _normalise(self.script.when_found_until):
+        if self.script.when_found_until and normalise_phrase(text) == normalise_phrase(self.script.when_found_until):
             self._found_phrase_at = None       # the request was answered
             return False
-        if _normalise(text) != self._question:
+        if normalise_phrase(text) != self._question:
             return False
         if self._heard_at is not None and now - self._heard_at < self.dedupe_s:
             return False
