@@ -251,7 +251,7 @@ class StepAsideManoeuvre:
         self.turn_time = params.step_aside_angle / params.step_aside_angular_speed
         self.drive_time = params.step_aside_distance / params.step_aside_linear_speed
         self.turn_back_time = 1.5 * math.pi / params.step_aside_angular_speed
-        self._w = params.step_aside_angular_speed
+        self.turn_rate = params.step_aside_angular_speed
         self._v = params.step_aside_linear_speed
         self._gain = params.angular_gain
         self._done_within = 0.5 * params.angle_tolerance
@@ -267,7 +267,7 @@ class StepAsideManoeuvre:
         predicted position (fixed frame), faced at the end; None ends after the drive."""
         elapsed = t - self.start
         if elapsed < self.turn_time:
-            return 0.0, self.direction * self._w
+            return 0.0, self.direction * self.turn_rate
         if elapsed < self.duration:
             return self._v, 0.0
         if robot is None or look_at is None or elapsed >= self.duration + self.turn_back_time:
@@ -276,7 +276,7 @@ class StepAsideManoeuvre:
         bearing = math.atan2(y, x)
         if abs(bearing) <= self._done_within:
             return None
-        return 0.0, float(np.clip(self._gain * bearing, -self._w, self._w))
+        return 0.0, float(np.clip(self._gain * bearing, -self.turn_rate, self.turn_rate))
 
 
 def approach_goal(person_xy, robot: Pose2D, follow_distance: float) -> Optional[Pose2D]:
@@ -409,6 +409,19 @@ class PersonFollower:
         return self.predictor.position_at(
             min(now, self.predictor.last_time + self.params.prediction_horizon + beyond))
 
+    def _turn_back_target(self, now: float, robot: Pose2D) -> Optional[np.ndarray]:
+        """Where the step aside's turn back aims: the person's predicted position (they are
+        lost from view meanwhile) when the turn would end, at the turn rate, from here. A
+        walking person is led, not chased: aiming at where they are now ends the turn behind
+        them, at the edge of the view."""
+        m = self._manoeuvre
+        beyond = m.duration + m.turn_back_time
+        now_at = self._predicted_person(now, beyond)
+        if now_at is None:
+            return None
+        x, y = robot.to_local(*now_at)
+        return self._predicted_person(now + abs(math.atan2(y, x)) / m.turn_rate, beyond)
+
     def _bearing_turn(self, bearing: float) -> float:
         """The turn rate towards a bearing, with the +-angle_tolerance hysteresis."""
         p = self.params
@@ -433,9 +446,7 @@ class PersonFollower:
                                  f"{math.hypot(x, y):.2f} m away")
 
         if self._manoeuvre is not None and robot is not None:
-            # where the person walks to while the robot steps aside (lost from view meanwhile)
-            look_at = self._predicted_person(now, self._manoeuvre.duration)
-            step = self._manoeuvre.command(now, robot, look_at)
+            step = self._manoeuvre.command(now, robot, self._turn_back_target(now, robot))
             if step is not None:
                 return self._limited(now, step[0], step[1], STEP_ASIDE, "stepping aside")
             self._manoeuvre = None

@@ -441,20 +441,20 @@ def summary_markdown(summary: Mapping, expect_alert: bool = True) -> str:
 
 def write_report(out_dir, report: RunReport, summary: Mapping, expect_alert: bool = True,
                  room=None, furniture: SequenceType = (), journal_path: Optional[str] = None) -> Dict[str, str]:
-    """summary.json, summary.md, timeline.png, map.png and a copy of the journal in
-    ``out_dir``; returns {what: path}."""
+    """timeline.png, map.png, a copy of the journal, summary.md and, last, summary.json in
+    ``out_dir`` (so a reader that sees summary.json sees the whole report); returns
+    {what: path}."""
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    files = {}
-    full = dict(summary, checks=[c.__dict__ for c in checks(summary, expect_alert)])
-    atomic_write_text(out / "summary.json", json.dumps(full, indent=1, sort_keys=True) + "\n")
-    atomic_write_text(out / "summary.md", summary_markdown(summary, expect_alert))
-    files["summary"] = str(out / "summary.json")
-    files["timeline"] = str(plot_timeline(out / "timeline.png", report))
-    files["map"] = str(plot_map(out / "map.png", report, room, furniture))
+    files = {"timeline": str(plot_timeline(out / "timeline.png", report)),
+             "map": str(plot_map(out / "map.png", report, room, furniture))}
     if journal_path and pathlib.Path(journal_path).exists():
         atomic_write_text(out / "incidents.jsonl", pathlib.Path(journal_path).read_text(encoding="utf-8"))
         files["journal"] = str(out / "incidents.jsonl")
+    atomic_write_text(out / "summary.md", summary_markdown(summary, expect_alert))
+    full = dict(summary, checks=[c.__dict__ for c in checks(summary, expect_alert)])
+    atomic_write_text(out / "summary.json", json.dumps(full, indent=1, sort_keys=True) + "\n")
+    files["summary"] = str(out / "summary.json")
     return files
 
 

@@ -267,7 +267,8 @@ def test_step_aside_completes_when_the_person_is_lost_and_ends_facing_the_predic
     p = f.params
     assert math.hypot(robot.x, robot.y) == pytest.approx(p.step_aside_distance, abs=0.1)
     manoeuvre = StepAsideManoeuvre(p, 1, 0.0)
-    look_at = f.predictor.position_at(f.predictor.last_time + p.prediction_horizon + manoeuvre.duration)
+    turned_back_at = t + aside / RATE
+    look_at = f.predictor.position_at(turned_back_at)  # where the walking person then is
     x, y = robot.to_local(*look_at)
     assert abs(math.atan2(y, x)) <= 0.5 * p.angle_tolerance + 0.05   # faces the prediction
     assert aside / RATE > manoeuvre.duration        # the turn back took time
