@@ -1,4 +1,6 @@
 # classifica: online recognition (nodes/classifica). Loaded as ~ params by the launch files.
+# window_s .. risk_min_s override the model's decision rule (ClassificaConfig.decision); the
+# offline streaming evaluation (evaluate --model, cross-dataset, detection) reads them here too.
 model_dir: ""              # "" = the package's models/default
 base_classifiers: []       # [] = all of the model's (NBC, SVM, kNN); e.g. [NBC, SVM] as on the thesis robot
 window_s: 5.0              # decision window, s (thesis: 5 s)

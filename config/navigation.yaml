@@ -1,6 +1,7 @@
 # Parameters of nodes/simple_navigation_goals (docs/navigation.md). Load with
 #   <rosparam file="$(find assisted_living)/config/navigation.yaml" command="load" ns="simple_navigation_goals"/>
 goal_period: 5.0              # s between random goals (thesis: every five seconds)
+first_goal_after: 0.0         # s from start (with use_map: from the map) to the first random goal
 goal_frame: map               # frame of the goals and bounds (map; odom without a map)
 robot_frame: base_link        # goals keep min_goal_distance from it (skipped without tf)
 bounds: {x_min: -2.0, x_max: 2.0, y_min: -2.0, y_max: 2.0}   # the room, in goal_frame

@@ -13,11 +13,12 @@ SUBCOMMANDS = {
     "train": ("assisted_living.cmd_train", "train an activity model on a dataset and write its directory"),
     "cross-dataset": ("assisted_living.cmd_cross_dataset", "train a recipe without each real dataset, judge it on that dataset"),
     "benchmark": ("assisted_living.cmd_benchmark", "time features, streaming DBMM, model load and training"),
-    "reactions": ("assisted_living.reaction", "check a reaction table, list the incident journal"),
+    "reactions": ("assisted_living.cmd_reactions", "check a reaction table, list the incident journal"),
     "synthesize": ("assisted_living.cmd_synthesize", "synthetic skeleton datasets and scenario streams"),
     "realism": ("assisted_living.cmd_realism", "compare synthetic and real skeletons; fit the synthesiser"),
     "speech-rates": ("assisted_living.speech.rates", "recognition rate per phrase on espeak-ng WAVs of the vocabulary"),
     "detection": ("assisted_living.cmd_detection", "fall recall and latency of a model on held-out synthetic streams"),
+    "report": ("assisted_living.cmd_report", "Markdown tables of measured figures (default-model: scripts/measure_default_model's)"),
 }
 
 

@@ -57,6 +57,7 @@ def _run(args) -> int:
     import numpy as np
     from . import datasets
     from .features import FeatureExtractor
+    from .classifica_config import node_decision
     from .model import ActivityModel, StreamingRecognizer
 
     name = args.dataset
@@ -108,7 +109,7 @@ def _run(args) -> int:
     if seq is None:
         seqs = synthetic_sequences(model.joint_model)
         seq = seqs[0]
-    recognizer = StreamingRecognizer(model)
+    recognizer = StreamingRecognizer(model, decision=node_decision(model.decision))  # classifica's rule
     latencies, cpu_times = [], []
     stamp = 0.0
     period = 1.0 / float(model.feature_params["rate_hz"])

@@ -8,7 +8,7 @@ import pathlib
 import numpy as np
 
 from .activities import FALLING_DOWN
-from .synthesis.activities import FALL_DIRECTIONS
+from .synthesis.movements import FALL_DIRECTIONS
 
 BEFORE = ("walking", "standing still", "talking on the phone")
 

@@ -13,6 +13,7 @@ import sys
 import time
 
 from . import datasets, evaluation
+from .provenance import code_version, library_versions
 
 MSR_SETS = ("AS1", "AS2", "AS3")
 
@@ -158,7 +159,7 @@ def _cross_validation(args, methods, out_dir) -> int:
                        "rate_hz": sorted({float(s.rate_hz) for s in seqs})},
         "data_dir": str(datasets.data_root(args.data_dir)),
         "sequences": len(seqs), "frames": int(sum(len(s) for s in seqs)),
-        "library_versions": evaluation.library_versions(), "code": evaluation.code_version(),
+        "library_versions": library_versions(), "code": code_version(),
     }
     per_group = {}
     tables = []
@@ -215,9 +216,11 @@ def run(args) -> int:
 
 
 def _fixed_model(args, out_dir) -> int:
+    from .classifica_config import node_decision
     from .model import ActivityModel
     started = time.time()
     model = ActivityModel.load(args.model)
+    decision = node_decision(model.decision)  # classifica's rule: config/classifica.yaml
     joints = 15 if model.joint_model == "openni15" else 20
     if args.dataset == "cad60" and joints == 20:
         raise ValueError(f"model {args.model} uses 20 joints; CAD-60 has 15")
@@ -225,21 +228,19 @@ def _fixed_model(args, out_dir) -> int:
     rate = float(model.feature_params["rate_hz"])
     resampled = 0
     if args.resample == "model":
-        from .recipe import to_rate
         before = [s.rate_hz for s in seqs]
-        seqs = to_rate(seqs, rate, float(model.decision_params.get("max_gap_s", 1.0)))
+        seqs = evaluation.at_model_rate(model, seqs, decision)
         resampled = sum(a != s.rate_hz for a, s in zip(before, seqs))
     mapping = evaluation.parse_label_map(args.map)
     base = [b.strip() for b in args.base.split(",") if b.strip()] if args.base else None
     check = {} if args.kinematic_check else None
     results = evaluation.evaluate_model(model, seqs, mapping, progress=not args.quiet, base=base,
-                                        kinematic_check=check)
+                                        kinematic_check=check, decision=decision)
     results.update({"dataset": args.dataset, "model": str(args.model),
                     "resampled_sequences": resampled, "resampled_to_hz": rate if resampled else None,
                     "kinematic_check": args.kinematic_check,
                     "data_dir": str(datasets.data_root(args.data_dir)),
-                    "library_versions": evaluation.library_versions(),
-                    "code": evaluation.code_version()})
+                    "library_versions": library_versions(), "code": code_version()})
     metrics = results["methods"]["model"]
     if metrics.get("frames"):
         evaluation.plot_confusion(out_dir / "confusion_model.png", metrics["confusion"],
@@ -248,7 +249,8 @@ def _fixed_model(args, out_dir) -> int:
     results["wall_time_s"] = time.time() - started
     path = evaluation.write_results(out_dir, results)
     print(evaluation.markdown_table(results["methods"], f"model on {args.dataset}"))
-    print(evaluation.false_alarm_table(results))
+    print(evaluation.false_alarm_table([("on" if args.kinematic_check else "off", args.dataset,
+                                         results)]))
     print(f"\n{results['sequences']} sequences, {results['hours_scanned']:.3f} h scanned, "
           f"{results['wall_time_s']:.1f} s; wrote {path}")
     return 0

@@ -50,7 +50,7 @@ def add_arguments(parser):
 
 def _dataset(args) -> int:
     from .synthesis import ViewSampler, dataset, draw_subjects, resolve_activities
-    from .synthesis.activities import DEFAULT_MODEL_LABELS
+    from .synthesis.movements import DEFAULT_MODEL_LABELS
     if args.subjects < 1 or args.takes < 1 or args.duration <= 0 or args.first_subject < 0:
         print("synthesize: --subjects and --takes must be >= 1, --duration > 0, "
               "--first-subject >= 0", file=sys.stderr)
@@ -108,8 +108,8 @@ def _scenario(args) -> int:
 
 def _classes(args) -> int:
     from .activities import THESIS_ACTIVITIES
-    from .synthesis.activities import (CONFOUNDER_ACTIVITIES, DEFAULT_MODEL_LABELS,
-                                       TRANSITION_ACTIVITIES)
+    from .synthesis.movements import (CONFOUNDER_ACTIVITIES, DEFAULT_MODEL_LABELS,
+                                      TRANSITION_ACTIVITIES)
     for group, names in (("thesis", THESIS_ACTIVITIES), ("confounder", CONFOUNDER_ACTIVITIES),
                          ("transition", TRANSITION_ACTIVITIES)):
         for name in names:

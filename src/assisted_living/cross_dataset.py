@@ -6,9 +6,10 @@ room, another sensor set-up and another labelling. For each real dataset D of a 
 1. the recipe is trained without D (:meth:`TrainingRecipe.without`; the synthetic people
    are made once and shared by every fold);
 2. the model runs unchanged over every sequence of D with the online streaming rule
-   (:func:`assisted_living.evaluation.evaluate_model`: the torso-less frames dropped, a
-   lost person restarting recognition, the kinematic check on), each sequence resampled to
-   the model's rate, D's labels mapped by the recipe's own map for D;
+   (:func:`assisted_living.evaluation.streaming.evaluate_model`: classifica's decision
+   rule, the torso-less frames dropped, a lost person restarting recognition, the
+   kinematic check on), each sequence resampled to the model's rate, D's labels mapped by
+   the recipe's own map for D;
 3. per mapped class it reports the sequence accuracy by the final posterior (the thesis's
    rule) and by the majority of the clip's frames, the 5 s window accuracy and the frame
    recall, and the false alarms per hour of each risk class over all of D.
@@ -21,6 +22,7 @@ from typing import Dict, List, Mapping, Optional, Sequence as SequenceType, Tupl
 import numpy as np
 
 from . import recipe as recipes
+from .evaluation.report import percent
 from .sequence_io import Sequence
 
 CELL_KEYS = ("sequence_accuracy", "sequence_accuracy_majority", "window_accuracy", "recall")
@@ -54,13 +56,14 @@ def pooled_new_person_folds(real: SequenceType[Sequence]) -> List[Tuple[str, np.
 def evaluate_on(model, seqs: SequenceType[Sequence], progress: bool = False,
                 kinematic_check: Optional[Mapping[str, float]] = {}) -> Dict[str, object]:
     """``evaluate_model`` of ``model`` over ``seqs`` (labels already mapped to the model's
-    classes), each resampled to the model's rate as ``evaluate --model`` does.
-    ``kinematic_check`` as for evaluate_model ({}: its defaults, None: off)."""
-    from .evaluation import evaluate_model
-    rate = float(model.feature_params["rate_hz"])
-    seqs = recipes.to_rate(seqs, rate, float(model.decision_params["max_gap_s"]))
-    return evaluate_model(model, seqs, {c: c for c in model.classes}, progress=progress,
-                          kinematic_check=kinematic_check)
+    classes), each resampled to the model's rate as ``evaluate --model`` does, with
+    classifica's decision rule. ``kinematic_check`` as for evaluate_model ({}: its
+    defaults, None: off)."""
+    from .classifica_config import node_decision
+    from .evaluation.streaming import at_model_rate, evaluate_model
+    decision = node_decision(model.decision)
+    return evaluate_model(model, at_model_rate(model, seqs, decision), {c: c for c in model.classes},
+                          progress=progress, kinematic_check=kinematic_check, decision=decision)
 
 
 def cells(results: Mapping[str, object]) -> Dict[str, Dict[str, object]]:
@@ -76,10 +79,6 @@ def cells(results: Mapping[str, object]) -> Dict[str, Dict[str, object]]:
     return out
 
 
-def _pct(value) -> str:
-    return "n/a" if value is None or not np.isfinite(value) else f"{100 * value:.0f}%"
-
-
 def markdown_table(rows: Mapping[str, Mapping[str, object]], classes: SequenceType[str],
                    risk: SequenceType[str]) -> str:
     """One row per left-out dataset; each class cell: final-posterior / majority sequence
@@ -91,7 +90,7 @@ def markdown_table(rows: Mapping[str, Mapping[str, object]], classes: SequenceTy
                    if r["cells"][c].get(k) is not None), default=None)
 
     def fmt(value):
-        text = _pct(value)
+        text = percent(value, 0)
         return f"**{text}**" if value is not None and value == weakest else text
 
     head = "| left out | " + " | ".join(present) + " | " + \
@@ -106,7 +105,7 @@ def markdown_table(rows: Mapping[str, Mapping[str, object]], classes: SequenceTy
                 continue
             cells_text.append(f"{fmt(cell['sequence_accuracy'])} / {fmt(cell['sequence_accuracy_majority'])}"
                               f" seq ({cell['sequences']}), {fmt(cell['window_accuracy'])} win "
-                              f"({cell['windows']}), {_pct(cell['recall'])} fr")
+                              f"({cell['windows']}), {percent(cell['recall'], 0)} fr")
         alarms = [f"{row['false_alarms'][r]} ({row['false_alarms_per_hour'][r]:.1f})"
                   for r in risk]
         lines.append(f"| {name} | " + " | ".join(cells_text) + " | " + " | ".join(alarms) +
@@ -131,11 +130,14 @@ def domain_aucs(recipe: recipes.TrainingRecipe, loaded: Mapping[str, SequenceTyp
     by their own labels), the out-of-fold AUC of a classifier telling one source's frames
     of the class from the other's (``synthesis.realism.domain_auc``: whole sequences out,
     at most ``max_frames`` frames a side), on the thesis features at the recipe's rate and
-    window. 0.5: the features do not tell the datasets apart; 1: they carry the setting."""
+    window, each resampled with classifica's ``max_gap_s``. 0.5: the features do not tell
+    the datasets apart; 1: they carry the setting."""
     from itertools import combinations
+    from .classifica_config import ClassificaConfig
     from .features import FeatureExtractor
-    from .model import DEFAULT_DECISION
+    from .preprocessing import to_rate
     from .synthesis.realism import domain_auc
+    max_gap_s = ClassificaConfig.from_file().max_gap_s
     classes = set(recipe.classes)
     extractor = FeatureExtractor("openni15" if recipe.joints == 15 else "kinect20",
                                  window=recipe.window, rate_hz=recipe.rate_hz,
@@ -143,7 +145,7 @@ def domain_aucs(recipe: recipes.TrainingRecipe, loaded: Mapping[str, SequenceTyp
     per_class: Dict[str, Dict[str, List[np.ndarray]]] = {}
     for name, seqs in loaded.items():
         used = [s for s in seqs if classes & {str(l) for l in s.labels}]
-        for seq in recipes.to_rate(used, recipe.rate_hz, DEFAULT_DECISION["max_gap_s"]):
+        for seq in to_rate(used, recipe.rate_hz, max_gap_s):
             feats = extractor.transform_sequence(seq)
             labels = seq.labels.astype(str)
             for cls in classes & set(labels):

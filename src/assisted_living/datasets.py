@@ -106,6 +106,15 @@ def _map_joints(positions: np.ndarray, valid: np.ndarray, joints: int):
     raise ValueError(f"joints must be 15 or 20, not {joints!r}")
 
 
+def _text_lines(path):
+    """``(1-based line number, stripped text)`` of each non-blank line of an ASCII text file."""
+    with open(path, encoding="ascii", errors="replace") as f:
+        for line_no, line in enumerate(f, start=1):
+            text = line.strip()
+            if text:
+                yield line_no, text
+
+
 def _read_numeric_rows(path: pathlib.Path, n_columns: int, separator: Optional[str] = None,
                        allow_trailing_empty: bool = False, end_marker: Optional[str] = None
                        ) -> Tuple[np.ndarray, List[int]]:
@@ -116,27 +125,23 @@ def _read_numeric_rows(path: pathlib.Path, n_columns: int, separator: Optional[s
     """
     rows, line_numbers = [], []
     seen_end = False
-    with open(path, encoding="ascii", errors="replace") as f:
-        for line_no, line in enumerate(f, start=1):
-            text = line.strip()
-            if not text:
-                continue
-            if seen_end:
-                raise DatasetError(path, line_no, f"data after the {end_marker!r} line")
-            if end_marker is not None and text == end_marker:
-                seen_end = True
-                continue
-            fields = text.split(separator)
-            if allow_trailing_empty and fields and fields[-1] == "":
-                fields = fields[:-1]
-            if len(fields) != n_columns:
-                raise DatasetError(path, line_no, f"{len(fields)} values, expected {n_columns}"
-                                   " (truncated or wrongly shaped file?)")
-            try:
-                rows.append([float(v) for v in fields])
-            except ValueError as exc:
-                raise DatasetError(path, line_no, f"not a number: {exc}") from None
-            line_numbers.append(line_no)
+    for line_no, text in _text_lines(path):
+        if seen_end:
+            raise DatasetError(path, line_no, f"data after the {end_marker!r} line")
+        if end_marker is not None and text == end_marker:
+            seen_end = True
+            continue
+        fields = text.split(separator)
+        if allow_trailing_empty and fields and fields[-1] == "":
+            fields = fields[:-1]
+        if len(fields) != n_columns:
+            raise DatasetError(path, line_no, f"{len(fields)} values, expected {n_columns}"
+                               " (truncated or wrongly shaped file?)")
+        try:
+            rows.append([float(v) for v in fields])
+        except ValueError as exc:
+            raise DatasetError(path, line_no, f"not a number: {exc}") from None
+        line_numbers.append(line_no)
     if end_marker is not None and not seen_end:
         raise DatasetError(path, line_numbers[-1] if line_numbers else 1,
                            f"no {end_marker!r} line: the file is truncated")
@@ -177,33 +182,29 @@ def read_utkinect_labels(path) -> Dict[str, List[Tuple[str, Optional[int], Optio
     path = pathlib.Path(path)
     table: Dict[str, List[Tuple[str, Optional[int], Optional[int], int]]] = {}
     current = None
-    with open(path, encoding="ascii", errors="replace") as f:
-        for line_no, line in enumerate(f, start=1):
-            text = line.strip()
-            if not text:
-                continue
-            if re.fullmatch(r"s\d\d_e\d\d", text):
-                current = text
-                if current in table:
-                    raise DatasetError(path, line_no, f"recording {current} listed twice")
-                table[current] = []
-                continue
-            match = re.fullmatch(r"(\w+):\s*(\S+)\s+(\S+)", text)
-            if match is None or current is None:
-                raise DatasetError(path, line_no, f"expected 'sSS_eEE' or 'action: start end', got {text!r}")
-            action, start, end = match.groups()
-            if action not in UTKINECT_ACTIONS:
-                raise DatasetError(path, line_no, f"unknown action {action!r}")
-            if start == "NaN" and end == "NaN":
-                table[current].append((action, None, None, line_no))
-                continue
-            try:
-                start_id, end_id = int(start), int(end)
-            except ValueError:
-                raise DatasetError(path, line_no, f"frame ids must be integers: {text!r}") from None
-            if end_id < start_id:
-                raise DatasetError(path, line_no, f"end frame {end_id} before start frame {start_id}")
-            table[current].append((action, start_id, end_id, line_no))
+    for line_no, text in _text_lines(path):
+        if re.fullmatch(r"s\d\d_e\d\d", text):
+            current = text
+            if current in table:
+                raise DatasetError(path, line_no, f"recording {current} listed twice")
+            table[current] = []
+            continue
+        match = re.fullmatch(r"(\w+):\s*(\S+)\s+(\S+)", text)
+        if match is None or current is None:
+            raise DatasetError(path, line_no, f"expected 'sSS_eEE' or 'action: start end', got {text!r}")
+        action, start, end = match.groups()
+        if action not in UTKINECT_ACTIONS:
+            raise DatasetError(path, line_no, f"unknown action {action!r}")
+        if start == "NaN" and end == "NaN":
+            table[current].append((action, None, None, line_no))
+            continue
+        try:
+            start_id, end_id = int(start), int(end)
+        except ValueError:
+            raise DatasetError(path, line_no, f"frame ids must be integers: {text!r}") from None
+        if end_id < start_id:
+            raise DatasetError(path, line_no, f"end frame {end_id} before start frame {start_id}")
+        table[current].append((action, start_id, end_id, line_no))
     if not table:
         raise DatasetError(path, 1, "no recordings")
     return table
@@ -326,9 +327,6 @@ CAD60_ACTIVITIES = (
     "talking on couch", "talking on the phone", "wearing contact lenses",
     "working on computer", "writing on whiteboard")
 """The 12 activities of CAD-60 (besides ``still``, ``random`` and the unlabelled file)."""
-CAD60_ROBOT_ACTIVITIES = ("still", "talking on the phone", "working on computer")
-"""The CAD-60 classes the robot's activities share (section 3.1.2): standing still,
-talking on the phone, working on computer."""
 _CAD60_VALUES = 1 + 11 * 14 + 4 * 4  # Frame#, 11 x (ORI 9, ORI_CONF, x, y, z, P_CONF), 4 x (x, y, z, P_CONF)
 # CAD-60 joint order (README) -> index in our OpenNI-15 order, with left and right swapped
 # (see read_cad60_file).
@@ -461,7 +459,6 @@ _MSR_FILE_JOINTS = ("left_shoulder", "right_shoulder", "shoulder_center", "spine
                     "right_wrist", "left_hand", "right_hand", "left_knee", "right_knee",
                     "left_ankle", "right_ankle", "left_foot", "right_foot", "head")
 _MSR_ORDER = np.array([_MSR_FILE_JOINTS.index(n) for n in KINECT20.joint_names], dtype=int)
-_MSR_NAME = re.compile(r"a(\d\d)_s(\d\d)_e(\d\d)_skeleton(3D)?\.txt")
 
 
 def read_msr_file(path, version: str = "real_world") -> Tuple[np.ndarray, np.ndarray]:
@@ -495,14 +492,10 @@ def msr_file_list(folder: pathlib.Path) -> List[str]:
     """The 557 sequence names of ``files_used_in_cvpr12_paper.txt``."""
     path = folder / "files_used_in_cvpr12_paper.txt"
     names = []
-    with open(path, encoding="ascii", errors="replace") as f:
-        for line_no, line in enumerate(f, start=1):
-            text = line.strip()
-            if not text:
-                continue
-            if not re.fullmatch(r"a\d\d_s\d\d_e\d\d", text):
-                raise DatasetError(path, line_no, f"not a sequence name: {text!r}")
-            names.append(text)
+    for line_no, text in _text_lines(path):
+        if not re.fullmatch(r"a\d\d_s\d\d_e\d\d", text):
+            raise DatasetError(path, line_no, f"not a sequence name: {text!r}")
+        names.append(text)
     return names
 
 

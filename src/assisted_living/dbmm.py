@@ -45,6 +45,8 @@ from sklearn.naive_bayes import GaussianNB
 from sklearn.neighbors import KNeighborsClassifier
 from sklearn.svm import SVC
 
+from .params import check_number
+
 BASE_CLASSIFIERS = ("NBC", "SVM", "kNN")
 WEIGHT_CRITERIA = ("entropy", "cross_entropy")
 KNN_NEIGHBOURS = 20
@@ -634,10 +636,8 @@ class DBMMFilter:
             raise ValueError(f"initial_weights must be non-negative with a positive sum, got {w0}")
         if isinstance(memory, bool) or int(memory) != memory or memory < 1:
             raise ValueError(f"memory must be an integer >= 1, got {memory!r}")
-        if not (0.0 <= weight_mixing <= 1.0):
-            raise ValueError(f"weight_mixing must be in [0, 1], got {weight_mixing!r}")
-        if not (np.isfinite(floor) and floor >= 0):
-            raise ValueError(f"floor must be >= 0, got {floor!r}")
+        check_number("weight_mixing", weight_mixing, minimum=0, maximum=1)
+        check_number("floor", floor, minimum=0)
         self.initial_weights = w0 / w0.sum()
         self.memory = int(memory)
         self.floor = float(floor)

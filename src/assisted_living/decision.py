@@ -44,13 +44,65 @@ Rules, all in :meth:`WindowDecider.update`:
    Kinect's view) and a posterior above its threshold is decided at once.
 
 ``flush()`` returns the decision of the partial window (end of an offline sequence), if any.
+The settings of rules 1-3 are one :class:`DecisionSettings`.
 """
+import dataclasses
 from dataclasses import dataclass
-from typing import Dict, List, Optional, Sequence as SequenceType, Union
+from typing import Dict, List, Mapping, Optional, Sequence as SequenceType, Union
 
 import numpy as np
 
+from .params import check_number, reject_unknown
+from .preprocessing import stream_break
+
 RULES = ("final", "mean", "vote")
+
+
+@dataclass(frozen=True)
+class DecisionSettings:
+    """The decision rule's settings: ``window_s`` (s, rule 1), ``risk_threshold`` and
+    ``risk_min_s`` (posterior level and seconds above it, rule 2; one value, or a mapping
+    risk class -> value), ``max_gap_s`` (s, rule 3), ``rule`` (``"final"``, ``"mean"`` or
+    ``"vote"``, rule 1). Validated here, once.
+
+    A model stores its own (model.json ``"decision"``); classifica's parameters
+    (config/classifica.yaml) override them through ``ClassificaConfig.decision``, which the
+    node and the offline streaming evaluation both call."""
+
+    window_s: float = 5.0
+    risk_threshold: Union[float, Mapping[str, float]] = 0.7
+    risk_min_s: Union[float, Mapping[str, float]] = 0.5
+    max_gap_s: float = 1.0
+    rule: str = "final"
+
+    def __post_init__(self):
+        bounds = {"window_s": dict(minimum=0, strict=True), "max_gap_s": dict(minimum=0, strict=True),
+                  "risk_threshold": dict(minimum=0, maximum=1, strict=True),
+                  "risk_min_s": dict(minimum=0)}
+        for name, limits in bounds.items():
+            value = getattr(self, name)
+            if isinstance(value, Mapping):
+                for risk, v in value.items():
+                    check_number(f"{name}/{risk}", v, **limits)
+                value = {str(k): float(v) for k, v in value.items()}
+            else:
+                check_number(name, value, **limits)
+                value = float(value)
+            object.__setattr__(self, name, value)
+        if self.rule not in RULES:
+            raise ValueError(f"~rule must be one of {RULES}, not {self.rule!r}")
+
+    def replace(self, **changes) -> "DecisionSettings":
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> Dict[str, object]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: Mapping[str, object]) -> "DecisionSettings":
+        """From a mapping such as model.json's ``"decision"``; unknown keys are an error."""
+        reject_unknown(values, [f.name for f in dataclasses.fields(cls)], "decision setting(s)")
+        return cls(**dict(values))
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,21 +133,16 @@ class Discontinuity:
     dropped_frames: int
 
 
-def _per_class(value, risk_classes, what, check):
-    if isinstance(value, dict):
-        unknown = set(value) - set(risk_classes)
-        if unknown:
-            raise ValueError(f"{what} given for non-risk classes {sorted(unknown)}")
-        missing = set(risk_classes) - set(value)
-        if missing:
-            raise ValueError(f"{what} missing for risk classes {sorted(missing)}")
-        out = {k: float(v) for k, v in value.items()}
-    else:
-        out = {k: float(value) for k in risk_classes}
-    for k, v in out.items():
-        if not check(v):
-            raise ValueError(f"bad {what} for {k!r}: {v!r}")
-    return out
+def _per_class(value, risk_classes, what) -> Dict[str, float]:
+    if not isinstance(value, Mapping):
+        return {k: value for k in risk_classes}
+    unknown = set(value) - set(risk_classes)
+    if unknown:
+        raise ValueError(f"{what} given for non-risk classes {sorted(unknown)}")
+    missing = set(risk_classes) - set(value)
+    if missing:
+        raise ValueError(f"{what} missing for risk classes {sorted(missing)}")
+    return dict(value)
 
 
 class WindowDecider:
@@ -103,35 +150,24 @@ class WindowDecider:
 
     Parameters: ``class_names`` (the posterior's order, e.g. ``ensemble.classes_``),
     ``risk_classes`` (a subset, e.g. ``activities.RISK_ACTIVITIES`` present in the
-    model), ``window_s`` (5.0), ``risk_threshold`` (posterior level, one value or a dict
-    per risk class; 0.7), ``risk_min_s`` (seconds above it; one value or a dict; 0.5),
-    ``max_gap_s`` (1.0), ``rule`` ("final", "mean" or "vote").
+    model), ``settings`` (:class:`DecisionSettings`; a mapping of risk thresholds or
+    minimum times must name exactly the risk classes).
     """
 
     def __init__(self, class_names: SequenceType[str], risk_classes: SequenceType[str] = (),
-                 window_s: float = 5.0, risk_threshold: Union[float, Dict[str, float]] = 0.7,
-                 risk_min_s: Union[float, Dict[str, float]] = 0.5, max_gap_s: float = 1.0,
-                 rule: str = "final"):
+                 settings: DecisionSettings = DecisionSettings()):
         self.class_names = [str(c) for c in class_names]
         if len(self.class_names) < 2 or len(set(self.class_names)) != len(self.class_names):
             raise ValueError("class_names must hold at least two distinct names")
         unknown = [r for r in risk_classes if r not in self.class_names]
         if unknown:
             raise ValueError(f"risk classes {unknown} are not among the class names")
-        if not (np.isfinite(window_s) and window_s > 0):
-            raise ValueError(f"window_s must be positive, got {window_s!r}")
-        if not (np.isfinite(max_gap_s) and max_gap_s > 0):
-            raise ValueError(f"max_gap_s must be positive, got {max_gap_s!r}")
-        if rule not in RULES:
-            raise ValueError(f"rule must be one of {RULES}, got {rule!r}")
+        if not isinstance(settings, DecisionSettings):
+            raise TypeError(f"settings must be a DecisionSettings, not {type(settings).__name__}")
         self.risk_classes = list(risk_classes)
-        self.window_s = float(window_s)
-        self.max_gap_s = float(max_gap_s)
-        self.rule = rule
-        self.risk_threshold = _per_class(risk_threshold, self.risk_classes, "risk_threshold",
-                                         lambda v: 0.0 < v <= 1.0)
-        self.risk_min_s = _per_class(risk_min_s, self.risk_classes, "risk_min_s",
-                                     lambda v: np.isfinite(v) and v >= 0.0)
+        self.settings = settings
+        self.risk_threshold = _per_class(settings.risk_threshold, self.risk_classes, "risk_threshold")
+        self.risk_min_s = _per_class(settings.risk_min_s, self.risk_classes, "risk_min_s")
         self._risk_index = {r: self.class_names.index(r) for r in self.risk_classes}
         self.reset()
 
@@ -181,15 +217,10 @@ class WindowDecider:
             raise ValueError(f"posterior must be {len(self.class_names)} finite non-negative "
                              f"values, got {p!r}")
         events: List[Union[Decision, Discontinuity]] = []
-        if self._last_time is not None:
-            reason = None
-            if t < self._last_time:
-                reason = "time_backwards"
-            elif t - self._last_time > self.max_gap_s:
-                reason = "gap"
-            if reason is not None:
-                events.append(Discontinuity(reason, self._last_time, t, self._frames))
-                self.reset()
+        if self._last_time is not None and stream_break(self._last_time, t, self.settings.max_gap_s):
+            reason = "time_backwards" if t < self._last_time else "gap"
+            events.append(Discontinuity(reason, self._last_time, t, self._frames))
+            self.reset()
         if self._window_start is None:
             self._window_start = t
         self._last_time = t
@@ -200,7 +231,7 @@ class WindowDecider:
         if supported is not None:
             self._supported_in_window = (self._supported_in_window or set()) | set(supported)
         events.extend(self._risk_events(t, p, supported))
-        if t - self._window_start >= self.window_s:
+        if t - self._window_start >= self.settings.window_s:
             events.append(self._decide(t, early=False))
             self._window_start = t
             self._open_window()
@@ -251,10 +282,10 @@ class WindowDecider:
 
     def _decide(self, t, early):
         mean = self._sum / self._frames
-        if self.rule == "final":
+        if self.settings.rule == "final":
             posterior = self._last_posterior
             idx = int(np.argmax(posterior))
-        elif self.rule == "mean":
+        elif self.settings.rule == "mean":
             posterior = mean
             idx = int(np.argmax(mean))
         else:

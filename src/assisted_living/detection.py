@@ -1,11 +1,13 @@
 """Risk-detection figures of a fixed model over labelled streams: recall of a
 risk class and the latency from its onset to the first decision of that class, with the
-streaming decision rule the online classifica node uses (evaluation.model_stream)."""
+streaming decision rule the online classifica node uses (evaluation.streaming.model_stream)."""
 from typing import Dict, List, Mapping, Optional, Sequence as SequenceType
 
 import numpy as np
 
-from .evaluation import LOST_TIMEOUT_S, delivered_blocks, model_stream
+from .classifica_config import node_decision
+from .decision import DecisionSettings
+from .evaluation.streaming import LOST_TIMEOUT_S, delivered_blocks, model_stream
 from .sequence_io import Sequence
 
 
@@ -19,18 +21,22 @@ def episodes(labels, times, risk_class: str) -> List[tuple]:
 def detection_latencies(model, sequences: SequenceType[Sequence], risk_class: str,
                         max_latency_s: float = 10.0,
                         kinematic_check: Optional[Mapping[str, float]] = {},
-                        lost_timeout_s: float = LOST_TIMEOUT_S) -> Dict[str, object]:
+                        lost_timeout_s: float = LOST_TIMEOUT_S,
+                        decision: Optional[DecisionSettings] = None) -> Dict[str, object]:
     """For every episode of ``risk_class`` in ``sequences``: detected when a decision of
     that class ends at or after the onset and within ``max_latency_s`` of it; the latency
     is the decision's time (its ``window_end``, the frame that triggered it) minus the
     onset. Decisions of the class before the onset are counted as ``early_false``.
     ``decided_before_loss``: the decision came from a frame at or before the last one
     classifica received before the tracker first lost the person after the onset
-    (evaluation.delivered_blocks; a decision made at the loss by ``lost()`` counts).
-    ``kinematic_check``: as in evaluation.model_stream (None: posterior alone)."""
+    (evaluation.streaming.delivered_blocks; a decision made at the loss by ``lost()`` counts).
+    ``kinematic_check``: as in evaluation.streaming.model_stream (None: posterior alone);
+    ``decision``: the rule's settings (default: classifica's, node_decision)."""
+    decision = node_decision(model.decision) if decision is None else decision
+    decider = model.make_decider(decision)
     rows = []
     for seq in sequences:
-        _, events = model_stream(model, seq, kinematic_check=kinematic_check,
+        _, events = model_stream(model, seq, decider, kinematic_check=kinematic_check,
                                  lost_timeout_s=lost_timeout_s)
         decisions = [e for e in events if getattr(e, "label", None) == risk_class]
         # the last frame classifica receives before each time the tracker loses the person
@@ -55,5 +61,5 @@ def detection_latencies(model, sequences: SequenceType[Sequence], risk_class: st
         "detected_before_loss": sum(r["decided_before_loss"] for r in rows),
         "latency_median_s": float(np.median(latencies)) if len(latencies) else None,
         "latency_max_s": float(latencies.max()) if len(latencies) else None,
-        "max_latency_s": max_latency_s, "rows": rows,
+        "max_latency_s": max_latency_s, "decision": decision.to_dict(), "rows": rows,
     }

@@ -78,6 +78,7 @@ from typing import Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
+from .params import check_number
 from .skeleton import JointModel, get_joint_model
 
 FEATURE_VERSION = "2"  # 2: the extended set gained the long-window temporal groups
@@ -159,12 +160,8 @@ class _Params:
     def _check_params(self):
         if isinstance(self.window, bool) or int(self.window) != self.window or self.window < 1:
             raise ValueError(f"window must be an integer >= 1 frames, got {self.window!r}")
-        if not (np.isfinite(self.rate_hz) and self.rate_hz > 0):
-            raise ValueError(f"rate_hz must be a positive number, got {self.rate_hz!r}")
-        if not (np.isfinite(self.eig_floor) and self.eig_floor > 0):
-            raise ValueError(f"eig_floor must be positive, got {self.eig_floor!r}")
-        if not (np.isfinite(self.min_bone) and self.min_bone > 0):
-            raise ValueError(f"min_bone must be positive, got {self.min_bone!r}")
+        for name in ("rate_hz", "eig_floor", "min_bone"):
+            check_number(name, getattr(self, name), minimum=0, strict=True)
         self.window = int(self.window)
         if self.long_window is not None:
             if isinstance(self.long_window, bool) or int(self.long_window) != self.long_window \

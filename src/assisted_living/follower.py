@@ -12,6 +12,9 @@
   measurement older than ``measurement_timeout``, gives zero velocity at once. The one
   exception is a step aside already under way, which completes (forward only, at most
   ``step_aside_distance``): stopping half-way would leave the robot in the person's path.
+* ``FollowedUser``: which tracked user is followed (the tracker's, or a pinned user id).
+* ``FollowerOutput``: what the node sends for a command (velocity, or throttled move_base
+  goals with ``GoalThrottle``), and ``ModeAnnouncer``: when it repeats its mode.
 
 Positions are metres in one world-fixed frame (``odom`` by default, REP 105); the robot's
 pose in that frame turns them into ``base_link`` coordinates (x forward, y left). Times are
@@ -22,8 +25,6 @@ from dataclasses import dataclass, fields
 from typing import Optional, Tuple
 
 import numpy as np
-from filterpy.common import Q_discrete_white_noise
-from filterpy.kalman import KalmanFilter
 
 from .params import reject_unknown
 from .navigation import Pose2D
@@ -86,6 +87,9 @@ class PersonPredictor:
         self.reset()
 
     def reset(self) -> None:
+        # filterpy (and scipy with it) loads with the first filter: the mode names and the
+        # rules of this module import in no time (simple_navigation_goals reads the modes)
+        from filterpy.kalman import KalmanFilter
         self.kf = KalmanFilter(dim_x=4, dim_z=2)
         self.kf.H = np.hstack([np.eye(2), np.zeros((2, 2))])
         self.kf.R = np.eye(2) * self.measurement_std ** 2
@@ -134,6 +138,7 @@ class PersonPredictor:
                 P[i + 2, i + 2] = 2.0 * r / dt ** 2
             self.kf.P = P
         else:
+            from filterpy.common import Q_discrete_white_noise
             dt = t - self.last_time
             self.kf.F = self.transition(dt)
             self.kf.Q = Q_discrete_white_noise(dim=2, dt=dt, var=self.acceleration_std ** 2,
@@ -293,7 +298,8 @@ def approach_goal(person_xy, robot: Pose2D, follow_distance: float) -> Optional[
 class PersonFollower:
     """The follower's state and control law (thesis section 4.5).
 
-    Feed it ``on_tracking`` (tracking state) and ``on_measurement`` (torso in the fixed
+    Feed it ``on_tracking`` or ``on_tracking_state`` (tracking state; a pinned user id
+    follows only that user, :class:`FollowedUser`) and ``on_measurement`` (torso in the fixed
     frame, stamped with its sensor time), then call ``command(now, robot_pose)`` at the
     control rate. Order of the rules in ``command``:
 
@@ -319,10 +325,11 @@ class PersonFollower:
     rule 5 (``watching``), else it is ``disabled``.
     """
 
-    def __init__(self, params: FollowerParams = FollowerParams()):
+    def __init__(self, params: FollowerParams = FollowerParams(), pinned_user_id: int = 0):
         self.params = params
         self.predictor = PersonPredictor(params.measurement_std, params.acceleration_std,
                                          params.max_gap)
+        self.followed = FollowedUser(pinned_user_id)
         self.enabled = False
         self.tracking: Optional[bool] = None     # None: no tracking state heard yet
         self.user_id: Optional[int] = None
@@ -352,6 +359,12 @@ class PersonFollower:
         self.tracking = bool(tracked)
         if tracked:
             self._set_user(user_id)
+
+    def on_tracking_state(self, status) -> None:
+        """A ``tracking_state`` (tracking.TrackingStatus: tracked?, its user, the visible
+        users), read through the pinned-user rule (:class:`FollowedUser`)."""
+        tracked = self.followed.on_tracking(status.tracked, status.user_id, status.visible_user_ids)
+        self.on_tracking(tracked, self.followed.user_id if tracked else None)
 
     def _set_user(self, user_id: Optional[int]) -> None:
         if user_id is not None and user_id != self.user_id:
@@ -397,6 +410,15 @@ class PersonFollower:
         if age < -timeout:
             return f"newest torso measurement is stamped {-age:.2f} s in the future"
         return None
+
+    def estimates(self, now: float, mode: str) -> Optional[Tuple[np.ndarray, np.ndarray]]:
+        """The person's filtered position at ``now`` and predicted ``prediction_horizon`` s
+        ahead, for a command of ``mode``; None while disabled or holding, or on stale data
+        (a step aside under way: never a prediction from stale data)."""
+        if mode in (DISABLED, HOLD) or self.stale_reason(now) is not None:
+            return None
+        return (self.predictor.position_at(now),
+                self.predictor.position_at(now + self.params.prediction_horizon))
 
     def _predicted_person(self, now: float, beyond: float = 0.0) -> Optional[np.ndarray]:
         """The person's position at ``now``, extrapolated at most ``prediction_horizon`` +
@@ -492,6 +514,122 @@ class PersonFollower:
                              f"person {distance:.2f} m away, bearing {bearing:+.2f} rad", goal)
 
 
+class FollowedUser:
+    """Which openni_tracker user the follower follows.
+
+    ``pinned_user_id`` 0: whichever user ``tracking_state`` says is tracked (the tracker's
+    user policy), kept when it is lost until another one is tracked. A pinned id (> 0): only
+    that user, tracked while it is the tracker's user or, when the tracker follows someone
+    else, while it is among the visible users."""
+
+    def __init__(self, pinned_user_id: int = 0):
+        if int(pinned_user_id) < 0:
+            raise ValueError(f"user_id must be >= 0 (0: the tracker's user), not {pinned_user_id}")
+        self.pinned = int(pinned_user_id)
+        self.user_id: Optional[int] = self.pinned or None
+
+    def on_tracking(self, tracked: bool, user_id: int, visible_user_ids=()) -> bool:
+        """A tracking state; True when the followed user is tracked."""
+        if tracked and not self.pinned:
+            self.user_id = user_id
+        if self.pinned and user_id != self.pinned:
+            return self.pinned in visible_user_ids
+        return bool(tracked)
+
+    def accepts(self, user_id: int) -> bool:
+        """A skeleton of ``user_id`` is the followed user's (any before the first user)."""
+        return self.user_id is None or user_id == self.user_id
+
+
+class GoalThrottle:
+    """When the move_base output (re)sends its approach goal: at once when none is active,
+    then only once the goal moved ``update_distance`` m and at most every
+    ``update_period`` s (a goal per control tick would keep move_base re-planning)."""
+
+    def __init__(self, update_distance: float = 0.3, update_period: float = 1.0):
+        if not (update_distance > 0 and update_period > 0):
+            raise ValueError(f"goal update distance and period must be > 0, got "
+                             f"{update_distance}, {update_period}")
+        self.update_distance = update_distance
+        self.update_period = update_period
+        self.cleared()
+
+    def due(self, goal: Pose2D, now: float) -> bool:
+        if not self.active or self.last_goal is None:
+            return True
+        moved = math.hypot(goal.x - self.last_goal.x, goal.y - self.last_goal.y)
+        return moved >= self.update_distance and now - self.last_time >= self.update_period
+
+    def sent(self, goal: Pose2D, now: float) -> None:
+        self.active = True
+        self.last_goal, self.last_time = goal, now
+
+    def cleared(self) -> None:
+        """The goal was cancelled (or none was sent yet)."""
+        self.active = False
+        self.last_goal: Optional[Pose2D] = None
+        self.last_time = 0.0
+
+
+@dataclass(frozen=True)
+class Output:
+    """What to send for one command: ``cancel`` the active move_base goal, send a move_base
+    ``goal``, send a ``twist`` (v, w) on cmd_vel; none of them: nothing."""
+
+    cancel: bool = False
+    goal: Optional[Pose2D] = None
+    twist: Optional[Tuple[float, float]] = None
+
+
+class FollowerOutput:
+    """Routes commands to the outputs. Velocity commands go on ``cmd_vel`` (after cancelling
+    an active goal); with ``move_base``, following with a goal sends the goal instead, when
+    ``throttle`` lets it. Disabled: one stop when it was active, then nothing, so other
+    nodes may drive the base. Call :meth:`goal_sent` once a goal is out."""
+
+    def __init__(self, move_base: bool, throttle: GoalThrottle):
+        self.move_base = move_base
+        self.throttle = throttle
+        self.was_active = False
+
+    def stop(self) -> Output:
+        """Cancel any goal and send zero velocity."""
+        cancel = self.throttle.active
+        self.throttle.cleared()
+        return Output(cancel=cancel, twist=(0.0, 0.0))
+
+    def route(self, cmd: FollowerCommand, now: float) -> Output:
+        if cmd.mode == DISABLED:
+            out = self.stop() if self.was_active else Output()
+            self.was_active = False
+            return out
+        self.was_active = True
+        if self.move_base and cmd.mode == FOLLOWING and cmd.goal is not None:
+            return Output(goal=cmd.goal if self.throttle.due(cmd.goal, now) else None)
+        return Output(cancel=self.stop().cancel, twist=(cmd.linear, cmd.angular))
+
+    def goal_sent(self, goal: Pose2D, now: float) -> None:
+        self.throttle.sent(goal, now)
+
+
+class ModeAnnouncer:
+    """The mode is published at every change and repeated every ``period`` s."""
+
+    def __init__(self, period: float = 1.0):
+        self.period = period
+        self.mode: Optional[str] = None
+        self.last_time = -math.inf
+
+    def update(self, mode: str, now: float) -> Tuple[bool, bool]:
+        """(publish now, the mode changed)."""
+        changed = mode != self.mode
+        publish = changed or now - self.last_time >= self.period
+        if publish:
+            self.last_time = now
+        self.mode = mode
+        return publish, changed
+
+
 @dataclass(frozen=True)
 class FollowerNodeConfig:
     """``nodes/follower_kalman``'s parameters (config/follower.yaml): the node's own keys plus
@@ -544,3 +682,12 @@ class FollowerNodeConfig:
             raise ValueError("~velocity_feedforward needs a world-fixed ~fixed_frame: in "
                              f"{cfg.base_frame} the filter's velocity is relative to the robot")
         return cfg
+
+    def describe(self) -> str:
+        return (f"torso from {self.input}, output {self.output}, filter in {self.fixed_frame}, "
+                f"keeping {self.params.follow_distance} m; "
+                + ("enabled" if self.enabled else "call follower/enable to start"))
+
+    def make_output(self) -> FollowerOutput:
+        return FollowerOutput(self.output == "move_base",
+                              GoalThrottle(self.goal_update_distance, self.goal_update_period))

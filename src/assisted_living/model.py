@@ -7,7 +7,8 @@ A model directory holds three files:
 * ``model.json``: format version, the feature parameters (joint model, t_w, rate,
   feature set and its version, feature count and a digest of the feature names), the
   class list, the risk classes, the DBMM parameters and initial weights, the decision
-  rule's parameters, and the SHA-256 of ``arrays.npz``;
+  rule's settings (``DecisionSettings``; classifica's parameters override them), and the
+  SHA-256 of ``arrays.npz``;
 * ``arrays.npz``: plain numeric arrays (normaliser minimum and maximum, the compiled base
   classifiers of :meth:`DBMMEnsemble.get_state`), read with ``allow_pickle=False``;
 * ``manifest.json``: what the model was trained on, library versions, date, command,
@@ -31,17 +32,16 @@ import numpy as np
 
 from .activities import RISK_ACTIVITIES
 from .dbmm import DBMMEnsemble
-from .decision import WindowDecider
+from .decision import DecisionSettings, WindowDecider
 from .features import FEATURE_VERSION, FeatureExtractor, StreamingFeatureExtractor
-from .preprocessing import MinMaxNormalizer, moving_average
+from .preprocessing import MinMaxNormalizer, moving_average, stream_break
 from .risk_check import KinematicRiskCheck
+from .params import check_number
 from .sequence_io import Sequence, atomic_write_text
 from .skeleton import get_joint_model
 
 MODEL_FORMAT = "assisted_living activity model"
 MODEL_FORMAT_VERSION = 1
-DEFAULT_DECISION = {"window_s": 5.0, "risk_threshold": 0.7, "risk_min_s": 0.5,
-                    "max_gap_s": 1.0, "rule": "final"}
 _FILES = ("model.json", "arrays.npz", "manifest.json")
 
 
@@ -68,13 +68,13 @@ class ActivityModel:
     directory. Attributes: ``feature_params`` (``FeatureExtractor.params()``),
     ``normalizer`` (fitted MinMaxNormalizer), ``ensemble`` (fitted DBMMEnsemble),
     ``classes`` (its ``classes_`` order, the order of every posterior), ``risk_classes``,
-    ``decision_params`` (WindowDecider keyword arguments), ``smooth_span`` (the moving
+    ``decision`` (its DecisionSettings), ``smooth_span`` (the moving
     average used on the training features; 1 for online models), ``manifest``.
     """
 
     def __init__(self, feature_params: Mapping[str, object], normalizer: MinMaxNormalizer,
                  ensemble: DBMMEnsemble, risk_classes: SequenceType[str] = (),
-                 decision_params: Optional[Mapping[str, object]] = None, smooth_span: int = 1,
+                 decision: Optional[DecisionSettings] = None, smooth_span: int = 1,
                  manifest: Optional[Mapping[str, object]] = None):
         self.feature_params = dict(feature_params)
         self.normalizer = normalizer
@@ -84,7 +84,7 @@ class ActivityModel:
         if unknown:
             raise ValueError(f"risk classes {unknown} are not among the classes {self.classes}")
         self.risk_classes = list(risk_classes)
-        self.decision_params = dict(DEFAULT_DECISION if decision_params is None else decision_params)
+        self.decision = DecisionSettings() if decision is None else decision
         self.smooth_span = int(smooth_span)
         self.manifest = dict(manifest or {})
         n_features = self.extractor().n_features
@@ -115,10 +115,10 @@ class ActivityModel:
         """The kinematic evidence for this model's risk classes (``params``: its thresholds)."""
         return KinematicRiskCheck(get_joint_model(self.joint_model), self.risk_classes, **params)
 
-    def make_decider(self, **overrides) -> WindowDecider:
-        params = dict(self.decision_params)
-        params.update(overrides)
-        return WindowDecider(self.classes, self.risk_classes, **params)
+    def make_decider(self, settings: Optional[DecisionSettings] = None) -> WindowDecider:
+        """The decision rule over this model's classes, with ``settings`` (default: the model's)."""
+        return WindowDecider(self.classes, self.risk_classes,
+                             self.decision if settings is None else settings)
 
     # ---------------------------------------------------------------- training
     @classmethod
@@ -126,7 +126,7 @@ class ActivityModel:
             rate_hz: Optional[float] = None, feature_set: str = "thesis",
             classes: Optional[SequenceType[str]] = None,
             risk_classes: Optional[SequenceType[str]] = None, calibrate: bool = True,
-            memory: int = 5, smooth_span: int = 1, decision_params=None,
+            memory: int = 5, smooth_span: int = 1, decision: Optional[DecisionSettings] = None,
             description: str = "", progress: bool = False, frame_stride: int = 1,
             max_class_frames: Optional[int] = None, **ensemble_params) -> "ActivityModel":
         """Train on ``sequences`` (frame labels ``seq.labels``; frames whose label is not in
@@ -144,8 +144,7 @@ class ActivityModel:
         ``max_class_frames``: a class with more training frames than this keeps that many,
         evenly spaced over its frames in sequence order (no class swamps the others).
         """
-        if not (isinstance(frame_stride, int) and frame_stride >= 1):
-            raise ValueError(f"frame_stride must be an integer >= 1, not {frame_stride!r}")
+        check_number("frame_stride", frame_stride, minimum=1, integer=True)
         from tqdm import tqdm
         if not sequences:
             raise ValueError("no training sequences")
@@ -196,7 +195,7 @@ class ActivityModel:
                                                  for s in sequences})},
         }
         model = cls(extractor.params(), normalizer, ensemble, risk_classes=risk_classes,
-                    decision_params=decision_params, smooth_span=smooth_span, manifest=manifest)
+                    decision=decision, smooth_span=smooth_span, manifest=manifest)
         model.manifest["training_metrics"] = model._training_metrics(xs, ys)
         return model
 
@@ -233,7 +232,7 @@ class ActivityModel:
     # ---------------------------------------------------------------- persistence
     def save(self, directory) -> pathlib.Path:
         """Write the model directory (created if needed; files replaced atomically)."""
-        from .evaluation import library_versions
+        from .provenance import library_versions
         directory = pathlib.Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
         params, arrays = self.ensemble.get_state()
@@ -257,7 +256,7 @@ class ActivityModel:
             "ensemble": params,
             "normalizer": {"clip": bool(self.normalizer.clip),
                            "constant_tol": float(self.normalizer.constant_tol)},
-            "decision": self.decision_params,
+            "decision": self.decision.to_dict(),
             "arrays_sha256": _file_digest(directory / "arrays.npz"),
         }
         manifest = dict(self.manifest)
@@ -327,9 +326,9 @@ class ActivityModel:
                                                       arrays.pop("normalizer.max"),
                                                       **spec.get("normalizer", {}))
             ensemble = DBMMEnsemble.from_state(spec["ensemble"], arrays)
+            decision = DecisionSettings.from_dict(spec["decision"]) if "decision" in spec else None
             model = cls(feats, normalizer, ensemble, risk_classes=spec.get("risk_classes", []),
-                        decision_params=spec.get("decision"), smooth_span=smooth_span,
-                        manifest=manifest)
+                        decision=decision, smooth_span=smooth_span, manifest=manifest)
             model.make_decider()  # validates the decision parameters
         except (KeyError, TypeError, ValueError, OSError) as exc:
             raise ModelError(f"model {directory}: inconsistent contents: {exc}") from None
@@ -368,11 +367,13 @@ class StreamingRecognizer:
     ``reset()`` forgets everything (a new person). ``base`` (e.g. ``["NBC", "SVM"]``)
     uses only those base classifiers, as the thesis's robot did (section 5.2).
     ``kinematic_check``: KinematicRiskCheck thresholds (``{}``: its defaults), or None to
-    decide risk classes on the posterior alone.
+    decide risk classes on the posterior alone. ``decision``: the rule's DecisionSettings
+    (default: the model's; classifica passes its ``ClassificaConfig.decision``).
     """
 
     def __init__(self, model: ActivityModel, base: Optional[SequenceType[str]] = None,
-                 kinematic_check: Optional[Mapping[str, float]] = {}, **decision_overrides):
+                 kinematic_check: Optional[Mapping[str, float]] = {},
+                 decision: Optional[DecisionSettings] = None):
         self.model = model
         self.classes = model.classes
         self._features = model.streaming_extractor()
@@ -380,7 +381,7 @@ class StreamingRecognizer:
         self.base_names = tuple(base) if base else tuple(model.ensemble.base_names_)
         self._members = model.ensemble.member_indices(self.base_names)
         self._filter = model.ensemble.make_filter(members=self._members)
-        self.decider = model.make_decider(**decision_overrides)
+        self.decider = model.make_decider(decision)
         self.risk_check = None if kinematic_check is None else model.make_risk_check(**kinematic_check)
         self._normalizer = model.normalizer
         self._ensemble = model.ensemble
@@ -405,8 +406,8 @@ class StreamingRecognizer:
             raise ValueError(f"the model expects ({self._n_joints}, 3) joint positions "
                              f"({self.model.joint_model}), got {positions.shape}")
         stamp = float(stamp)
-        if self._last_stamp is not None and (stamp < self._last_stamp or
-                                             stamp - self._last_stamp > self.decider.max_gap_s):
+        if self._last_stamp is not None and \
+                stream_break(self._last_stamp, stamp, self.decider.settings.max_gap_s):
             self._features.reset()
             self._filter.reset()
             if self.risk_check is not None:

@@ -241,7 +241,9 @@ class SearchPlan:
 class ExplorationScheduler:
     """When ``simple_navigation_goals`` explores, stops and searches (thesis section 4.3).
 
-    States: ``exploring`` (a new random goal every ``goal_period`` s, the first at once),
+    States: ``exploring`` (a new random goal every ``goal_period`` s, the first
+    ``first_goal_after`` s after the first ``step``: a person already in view is picked up
+    by the tracker before the robot drives off),
     ``person_tracked`` (a person is tracked, or the follower is stepping aside: goals are
     cancelled and none is sent), and once the person is lost the steps of ``search``
     (:class:`SearchPlan`): ``searching`` (waiting ``start_after``), ``looking_at_prediction``,
@@ -261,10 +263,13 @@ class ExplorationScheduler:
     _STEP_STATES = {"predicted": LOOKING_AT_PREDICTION, "look_around": LOOKING_AROUND,
                     "explore": EXPLORING}
 
-    def __init__(self, goal_period: float = 5.0, search: SearchPlan = SearchPlan()):
+    def __init__(self, goal_period: float = 5.0, search: SearchPlan = SearchPlan(),
+                 first_goal_after: float = 0.0):
         check_number("goal_period", goal_period, 0, strict=True)
+        check_number("first_goal_after", first_goal_after, 0)
         self.goal_period = goal_period
         self.search = search
+        self.first_goal_after = first_goal_after
         self.reset()
 
     def reset(self) -> None:
@@ -272,6 +277,7 @@ class ExplorationScheduler:
         self.target: Optional[Tuple[float, float]] = None
         self._prediction: Optional[Tuple[float, float, float]] = None
         self._last_goal_time = None
+        self._started = None
         self._lost_since = None
         self._cancel_pending = False
         self._steps: list = []
@@ -340,6 +346,8 @@ class ExplorationScheduler:
             self._lost_since = math.inf        # the plan is over: stay still
 
     def step(self, t: float) -> Optional[str]:
+        if self._started is None:
+            self._started = t
         if self._cancel_pending:
             self._cancel_pending = False
             return "cancel"
@@ -356,14 +364,28 @@ class ExplorationScheduler:
                 self._next_step()
                 return self.step(t)
             return "face" if self.state == self.LOOKING_AT_PREDICTION else "look"
-        if self.state == self.EXPLORING and (
-                self._last_goal_time is None or t - self._last_goal_time >= self.goal_period):
-            return "send"
+        if self.state == self.EXPLORING:
+            if self._last_goal_time is None:
+                return "send" if t - self._started >= self.first_goal_after else None
+            if t - self._last_goal_time >= self.goal_period:
+                return "send"
         return None
 
     def goal_sent(self, t: float) -> None:
         self._last_goal_time = t
         self._turns_left = max(0, self._turns_left - 1)
+
+    def goal(self, action: str, robot: Optional[Pose2D], generator: "RandomGoalGenerator",
+             target: Optional[Tuple[float, float]] = None) -> Pose2D:
+        """The goal of a ``step`` action: ``face`` turns to ``target`` (the prediction, when
+        known), ``look`` (or ``face`` without a target) turns by a full turn's share towards
+        :meth:`look_side`, ``send`` (or a turn with the robot's pose unknown) is a random
+        goal. Raises RuntimeError when no random goal far enough from the robot is found."""
+        if action == "face" and robot is not None and target is not None:
+            return face_goal(robot, *target)
+        if action in ("face", "look") and robot is not None:
+            return look_around_goal(robot, self.search.look_around_turns, self.look_side(robot))
+        return generator.sample(robot)
 
 
 def look_around_goal(robot: Pose2D, turns: int, side: float = 1.0) -> Pose2D:
@@ -384,6 +406,7 @@ class NavigationGoalsConfig:
     """``nodes/simple_navigation_goals``'s parameters (config/navigation.yaml)."""
 
     goal_period: float = 5.0           # s between random goals (thesis: five seconds)
+    first_goal_after: float = 0.0      # s from start to the first random goal
     goal_frame: str = "map"            # frame of the goals and of `bounds`
     robot_frame: str = "base_link"     # for the minimum goal distance (skipped if no tf)
     bounds: dict = None                # {x_min, x_max, y_min, y_max} in goal_frame
@@ -402,7 +425,7 @@ class NavigationGoalsConfig:
         if cfg.bounds is None:
             raise ValueError("~bounds is required: {x_min, x_max, y_min, y_max} in ~goal_frame")
         cfg.room()
-        for name in ("goal_period", "margin", "min_goal_distance", "map_clearance"):
+        for name in ("goal_period", "first_goal_after", "margin", "min_goal_distance", "map_clearance"):
             value = getattr(cfg, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) \
                     or not math.isfinite(value) or value < 0 or (name == "goal_period" and value == 0):
@@ -436,4 +459,4 @@ class NavigationGoalsConfig:
                                    seed=None if self.seed < 0 else self.seed)
 
     def scheduler(self) -> ExplorationScheduler:
-        return ExplorationScheduler(self.goal_period, self.search_plan())
+        return ExplorationScheduler(self.goal_period, self.search_plan(), self.first_goal_after)

@@ -8,6 +8,8 @@ unchanged to test and online features.
 """
 import numpy as np
 
+from .params import check_number
+
 
 def moving_average(features, span: int = 11) -> np.ndarray:
     """Centred moving average of each column over ``span`` frames, eq. 3.8.
@@ -123,19 +125,25 @@ def _as_matrix(features, what: str) -> np.ndarray:
     return x
 
 
-def stream_breaks(times, max_gap_s: float, repeated_breaks: bool = False):
-    """[start, end) frame ranges between stream breaks: time going backwards (or standing
-    still, with ``repeated_breaks``) or a gap above ``max_gap_s``. StreamingRecognizer
-    restarts its features and DBMM recursion at the same places."""
-    times = np.asarray(times, dtype=float)
-    step = np.diff(times)
+def stream_break(previous_time, time, max_gap_s: float, repeated_breaks: bool = False):
+    """Whether a stream breaks between two frames stamped ``previous_time`` and ``time``
+    (numbers, or arrays elementwise): time going backwards (or standing still, with
+    ``repeated_breaks``) or a gap above ``max_gap_s``. The one test of a stream break: the
+    decision rule, StreamingRecognizer, the offline stream and resampling all use it."""
+    step = np.asarray(time, dtype=float) - np.asarray(previous_time, dtype=float)
     backwards = step <= 0 if repeated_breaks else step < 0
-    cuts = np.flatnonzero(backwards | (step > max_gap_s)) + 1
+    return backwards | (step > max_gap_s)
+
+
+def stream_breaks(times, max_gap_s: float, repeated_breaks: bool = False):
+    """[start, end) frame ranges between the stream breaks of ``times`` (:func:`stream_break`)."""
+    times = np.asarray(times, dtype=float)
+    cuts = np.flatnonzero(stream_break(times[:-1], times[1:], max_gap_s, repeated_breaks)) + 1
     bounds = np.concatenate([[0], cuts, [len(times)]]).astype(int)
     return list(zip(bounds[:-1], bounds[1:]))
 
 
-def resample(seq, rate_hz: float, max_gap_s: float = 1.0):
+def resample(seq, rate_hz: float, max_gap_s: float):
     """``seq`` at a steady ``rate_hz``: joints linearly interpolated between neighbouring
     frames (a joint is valid where both neighbours are), labels from the nearer frame.
 
@@ -145,8 +153,8 @@ def resample(seq, rate_hz: float, max_gap_s: float = 1.0):
     kept as breaks, not bridged. Returns a new Sequence with ``rate_hz`` set.
     """
     import dataclasses
-    if not (np.isfinite(rate_hz) and rate_hz > 0):
-        raise ValueError(f"rate_hz must be positive, got {rate_hz!r}")
+    check_number("rate_hz", rate_hz, minimum=0, strict=True)
+    check_number("max_gap_s", max_gap_s, minimum=0, strict=True)
     times = np.asarray(seq.times, dtype=float)
     if len(times) < 2:
         return dataclasses.replace(seq, rate_hz=float(rate_hz))
@@ -170,3 +178,10 @@ def resample(seq, rate_hz: float, max_gap_s: float = 1.0):
     return dataclasses.replace(seq, positions=positions, positions_torso=positions_torso,
                                valid=valid, times=np.concatenate(out_times),
                                labels=np.asarray(labels, dtype=object), rate_hz=float(rate_hz))
+
+
+def to_rate(seqs, rate_hz: float, max_gap_s: float) -> list:
+    """Sequences recorded at another skeleton rate (more than 5 % off) resampled to
+    ``rate_hz`` (:func:`resample`), the others unchanged."""
+    return [resample(s, rate_hz, max_gap_s) if abs(s.rate_hz - rate_hz) > 0.05 * rate_hz else s
+            for s in seqs]

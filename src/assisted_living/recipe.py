@@ -21,12 +21,15 @@ import numpy as np
 from . import datasets
 from .activities import THESIS_ACTIVITIES
 from .augment import Augmentation, augmented_copies
-from .preprocessing import resample
+from .preprocessing import to_rate
 from .sequence_io import Sequence
 
 UNMAPPED = "(unmapped)"
 """The label of frames a recipe does not train on."""
 OTHER = "other"
+TRAINING_MAX_GAP_S = 1.0
+"""The longest gap between two frames that resampling the training data interpolates across, s
+(the shipped model was trained so; the decision rule's ``max_gap_s`` is classifica's)."""
 DEFAULT_RECIPE = pathlib.Path(__file__).resolve().parents[2] / "config" / "training" / "default.yaml"
 
 _TOP_KEYS = {"description", "classes", "joints", "rate_hz", "window_s", "frame_stride", "seed",
@@ -312,13 +315,6 @@ def relabel(seqs: SequenceType[Sequence], label_map: Mapping[str, str]) -> List[
     return out
 
 
-def to_rate(seqs: SequenceType[Sequence], rate_hz: float, max_gap_s: float) -> List[Sequence]:
-    """Sequences recorded at another skeleton rate (more than 5 % off) resampled to
-    ``rate_hz`` (preprocessing.resample), the others unchanged."""
-    return [resample(s, rate_hz, max_gap_s) if abs(s.rate_hz - rate_hz) > 0.05 * rate_hz else s
-            for s in seqs]
-
-
 def load_source(recipe: TrainingRecipe, name: str, data_dir=None) -> List[Sequence]:
     """The real dataset ``name`` of the recipe, at the recipe's joints and rate, its labels
     mapped (not resampled: evaluation resamples to the model's rate itself)."""
@@ -366,7 +362,7 @@ def load_all(recipe: TrainingRecipe, data_dir=None, progress: bool = False,
 
 
 def training_sequences(recipe: TrainingRecipe, data_dir=None, extra: SequenceType[Sequence] = (),
-                       max_gap_s: Optional[float] = None, progress: bool = False,
+                       max_gap_s: float = TRAINING_MAX_GAP_S, progress: bool = False,
                        loaded: Optional[Mapping[str, SequenceType[Sequence]]] = None) -> List[Sequence]:
     """All of the recipe's training sequences at its rate: every real dataset with its
     augmented copies (``augment``, assisted_living.augment), the synthetic people, and
@@ -394,9 +390,6 @@ def training_sequences(recipe: TrainingRecipe, data_dir=None, extra: SequenceTyp
         seqs.append(seq)
     seqs = [dataclasses.replace(s, subject=f"{s.extra.get('dataset', 'project')}/{s.subject}")
             for s in seqs]
-    if max_gap_s is None:
-        from .model import DEFAULT_DECISION
-        max_gap_s = DEFAULT_DECISION["max_gap_s"]
     return to_rate(seqs, recipe.rate_hz, max_gap_s)
 
 

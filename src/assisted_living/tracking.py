@@ -6,15 +6,21 @@ frame ``openni_depth_frame``: translation in metres on REP 103 axes (x forward, 
 and the joint's orientation, stamped with the publish time. A lost user's frames simply stop
 updating; their last transforms stay in the tf buffer.
 
-This module turns a tf2 buffer into :class:`SkeletonFrame` objects with no ROS dependency:
-the buffer is duck-typed (``lookup_transform_core`` or ``lookup_transform``, and
-``_getFrameStrings`` or ``all_frames_as_string``), as ``tf2_ros.Buffer`` provides.
+This module turns tf into :class:`SkeletonFrame` objects with no ROS dependency. It reads a
+*joint source*: ``frame_names()``, every frame id tf knows, and ``latest(parent, child)``, the
+newest transform as ``(stamp_ns, translation, rotation)`` or None (``ros.tf.TfJointSource``
+wraps a ``tf2_ros.Buffer`` so).
 
 - :class:`TfSkeletonReader` reads one user's joints and assembles a frame in both frames of
   reference: the sensor frame, and the torso frame ``torso_<uid>`` (origin at the torso, axes
   of the tracker's torso orientation).
 - :func:`choose_user` is the user policy; :class:`SkeletonTracker` adds the lost-user timeout
   and the tracked/lost state machine that the node publishes.
+
+Person lost: decided here and nowhere else. A user is lost when none of its joint frames is
+younger than ``lost_timeout`` (:func:`is_fresh`; ``~lost_timeout`` of config/tf_listener.yaml);
+``tf_listener`` publishes the decision on ``tracking_state`` and every other node (classifica,
+the follower, the navigation, the reaction) acts on that message.
 
 Validity: a joint is invalid when its frame is missing, not finite, or not from the torso's
 tick (stale: older than the torso by more than ``joint_sync_tolerance``). A tick whose torso
@@ -30,12 +36,6 @@ import numpy as np
 from .params import config_from_params
 from .skeleton import OPENNI15, JointModel
 
-try:  # tf2_py is the C++ core of tf2_ros, without rospy.
-    from tf2_py import TransformException as _Tf2Error
-except ImportError:  # pragma: no cover - only without Debian's python3-tf2-ros
-    _Tf2Error = LookupError
-LOOKUP_ERRORS = (_Tf2Error, LookupError)
-
 DEFAULT_SENSOR_FRAME = "openni_depth_frame"
 TRACKED = "tracked"
 LOST = "lost"
@@ -47,16 +47,10 @@ def seconds_to_ns(seconds: float) -> int:
     return int(round(float(seconds) * NS_PER_S))
 
 
-def stamp_to_ns(stamp) -> int:
-    """Integer nanoseconds of a ROS time (anything with ``secs`` and ``nsecs``)."""
-    return int(stamp.secs) * NS_PER_S + int(stamp.nsecs)
-
-
-def ros_time(stamp_ns: int):
-    """A ``genpy.Time`` (what tf2 and message headers take) from integer nanoseconds."""
-    import genpy
-    secs, nsecs = divmod(int(stamp_ns), NS_PER_S)
-    return genpy.Time(secs, nsecs)
+def is_fresh(stamp_ns: int, now_ns: int, lost_timeout_ns: int) -> bool:
+    """The person-lost rule: a frame stamped ``stamp_ns`` still shows its user at ``now_ns``
+    while it is at most ``lost_timeout_ns`` old."""
+    return now_ns - stamp_ns <= lost_timeout_ns
 
 
 def quaternion_matrix(q) -> np.ndarray:
@@ -158,9 +152,6 @@ class SkeletonFrame:
     def stamp(self) -> float:
         return self.stamp_ns / NS_PER_S
 
-    def torso_position(self) -> np.ndarray:
-        return self.positions[self.joint_names.index("torso")]
-
 
 @dataclass
 class AssembleResult:
@@ -179,7 +170,7 @@ class AssembleResult:
 
 
 class TfSkeletonReader:
-    """Reads openni_tracker skeletons from a tf2 buffer.
+    """Reads openni_tracker skeletons from tf (a joint source, see the module docstring).
 
     Parameters: ``sensor_frame`` (the tracker's parent frame), ``model`` (joint model of the
     output), ``joint_frames`` and ``sides`` (see :func:`tracker_frame_bases`), ``frame_prefix``
@@ -204,40 +195,33 @@ class TfSkeletonReader:
         self._torso = model.torso_index
         bases = "|".join(re.escape(b) for b in sorted(self.frame_bases, key=len, reverse=True))
         self._frame_pattern = re.compile(rf"^/?{re.escape(frame_prefix)}(?:{bases})_(\d+)$")
-        self._latest_time = ros_time(0)
 
     def frame_name(self, joint_index: int, user_id: int) -> str:
         return f"{self.frame_prefix}{self.frame_bases[joint_index]}_{int(user_id)}"
 
-    def discover_user_ids(self, buffer) -> List[int]:
-        """Every user id that has at least one joint frame in the buffer, sorted."""
+    def discover_user_ids(self, source) -> List[int]:
+        """Every user id that has at least one joint frame in tf, sorted."""
         ids = set()
-        for name in frame_names(buffer):
+        for name in source.frame_names():
             match = self._frame_pattern.match(name)
             if match:
                 ids.add(int(match.group(1)))
         return sorted(ids)
 
-    def sample(self, buffer, joint_index: int, user_id: int) -> Optional[JointSample]:
+    def sample(self, source, joint_index: int, user_id: int) -> Optional[JointSample]:
         """The latest transform of one joint, or None when tf has none."""
-        child = self.frame_name(joint_index, user_id)
-        try:
-            lookup = getattr(buffer, "lookup_transform_core", None)
-            if lookup is not None:
-                msg = lookup(self.sensor_frame, child, self._latest_time)
-            else:
-                msg = buffer.lookup_transform(self.sensor_frame, child, self._latest_time)
-        except LOOKUP_ERRORS:
+        found = source.latest(self.sensor_frame, self.frame_name(joint_index, user_id))
+        if found is None:
             return None
-        t, r = msg.transform.translation, msg.transform.rotation
-        return JointSample(stamp_to_ns(msg.header.stamp), np.array([t.x, t.y, t.z], dtype=float),
-                           np.array([r.x, r.y, r.z, r.w], dtype=float))
+        stamp_ns, translation, rotation = found
+        return JointSample(int(stamp_ns), np.array(translation, dtype=float),
+                           np.array(rotation, dtype=float))
 
-    def sample_torso(self, buffer, user_id: int) -> Optional[JointSample]:
-        return self.sample(buffer, self._torso, user_id)
+    def sample_torso(self, source, user_id: int) -> Optional[JointSample]:
+        return self.sample(source, self._torso, user_id)
 
-    def sample_user(self, buffer, user_id: int) -> List[Optional[JointSample]]:
-        return [self.sample(buffer, j, user_id) for j in range(self.model.n_joints)]
+    def sample_user(self, source, user_id: int) -> List[Optional[JointSample]]:
+        return [self.sample(source, j, user_id) for j in range(self.model.n_joints)]
 
     @staticmethod
     def newest_stamp(samples: SequenceType[Optional[JointSample]]) -> Optional[int]:
@@ -290,18 +274,9 @@ class TfSkeletonReader:
                               torso_rotation=torso_q)
         return AssembleResult(frame=frame, newest_ns=newest)
 
-    def read(self, buffer, user_id: int, **kwargs) -> AssembleResult:
+    def read(self, source, user_id: int, **kwargs) -> AssembleResult:
         """:meth:`assemble` on fresh samples of ``user_id``."""
-        return self.assemble(self.sample_user(buffer, user_id), user_id, **kwargs)
-
-
-def frame_names(buffer) -> List[str]:
-    """Every frame id the buffer knows (``_getFrameStrings``, else ``all_frames_as_string``)."""
-    getter = getattr(buffer, "_getFrameStrings", None)
-    if getter is not None:
-        return list(getter())
-    text = buffer.all_frames_as_string()
-    return re.findall(r"^Frame (\S+) exists with parent", text, flags=re.MULTILINE)
+        return self.assemble(self.sample_user(source, user_id), user_id, **kwargs)
 
 
 def choose_user(current: Optional[int], candidates: Mapping[int, float],
@@ -331,6 +306,10 @@ class TrackingStatus:
     reason: str
     stamp_ns: int
 
+    @property
+    def tracked(self) -> bool:
+        return self.state == TRACKED
+
 
 @dataclass
 class TrackerUpdate:
@@ -342,11 +321,11 @@ class TrackerUpdate:
 
 
 class SkeletonTracker:
-    """Follows one user through the tf buffer: user choice, lost-user timeout, new ticks.
+    """Follows one user through tf: user choice, the person-lost rule, new ticks.
 
     Call :meth:`update` often (faster than the tracker's rate); each new tick of the followed
-    user comes out once. A user is visible while its torso frame is younger than
-    ``lost_timeout`` seconds; the followed user stays tracked while any of its joints is
+    user comes out once. A user is visible while its torso frame is fresh (:func:`is_fresh`
+    with ``lost_timeout`` seconds); the followed user stays tracked while any of its joints is
     (ticks without a fresh torso are dropped with a warning) and is lost when none is.
     ``pinned_user_id`` (0 = none) restricts the stream to one openni_tracker user id.
     ``settle_time`` (s) is how long a half-arrived tick may wait for its other joints,
@@ -377,13 +356,13 @@ class SkeletonTracker:
         self._pending_since = 0
         self.status = TrackingStatus(LOST, 0, (), "no user yet", 0)
 
-    def visible_users(self, buffer, now_ns: int) -> Dict[int, float]:
+    def visible_users(self, source, now_ns: int) -> Dict[int, float]:
         """Fresh user ids -> torso distance from the sensor (m)."""
         visible = {}
-        for uid in self.reader.discover_user_ids(buffer):
-            torso = self.reader.sample_torso(buffer, uid)
+        for uid in self.reader.discover_user_ids(source):
+            torso = self.reader.sample_torso(source, uid)
             if (torso is not None and torso.finite
-                    and now_ns - torso.stamp_ns <= self.lost_timeout_ns):
+                    and is_fresh(torso.stamp_ns, now_ns, self.lost_timeout_ns)):
                 visible[uid] = float(np.linalg.norm(torso.translation))
         return visible
 
@@ -392,16 +371,17 @@ class SkeletonTracker:
         self.status = TrackingStatus(state, int(user_id), self.visible_user_ids, reason, now_ns)
         update.changes.append(self.status)
 
-    def update(self, buffer, now_ns: int) -> TrackerUpdate:
+    def update(self, source, now_ns: int) -> TrackerUpdate:
+        """One poll of the joint ``source`` (see the module docstring) at ``now_ns``."""
         out = TrackerUpdate()
-        visible = self.visible_users(buffer, now_ns)
+        visible = self.visible_users(source, now_ns)
         samples = None
         if self.user_id is not None and self.user_id not in visible:
             # torso stale or gone: the followed user stays tracked while any joint is fresh
             # (its ticks are dropped with a warning), and is lost when all are stale
-            samples = self.reader.sample_user(buffer, self.user_id)
+            samples = self.reader.sample_user(source, self.user_id)
             newest = self.reader.newest_stamp(samples)
-            if newest is not None and now_ns - newest <= self.lost_timeout_ns:
+            if newest is not None and is_fresh(newest, now_ns, self.lost_timeout_ns):
                 visible[self.user_id] = math.inf
         visible_ids = tuple(sorted(visible))
         chosen = choose_user(self.user_id, visible, self.pinned_user_id)
@@ -429,7 +409,7 @@ class SkeletonTracker:
         if self.user_id is None:
             return out
         if samples is None or self.user_id != chosen_before:
-            samples = self.reader.sample_user(buffer, self.user_id)
+            samples = self.reader.sample_user(source, self.user_id)
         newest = self.reader.newest_stamp(samples)
         if newest is None or (self._handled_ns is not None and newest <= self._handled_ns):
             return out
@@ -514,53 +494,3 @@ class ListenerConfig:
         reader = TfSkeletonReader(self.sensor_frame, OPENNI15, self.joint_frames, self.sides,
                                   self.frame_prefix, self.joint_sync_tolerance)
         return SkeletonTracker(reader, self.lost_timeout, self.pinned_user_id, self.settle_time)
-
-
-# --- message conversion (the only place that needs the generated messages) ---------------
-
-def skeleton_to_msg(frame: SkeletonFrame):
-    """An ``assisted_living/Skeleton`` message; never NaN (invalid joints are 0)."""
-    from assisted_living.msg import Skeleton
-    from geometry_msgs.msg import Point
-    msg = Skeleton()
-    msg.header.stamp = ros_time(frame.stamp_ns)
-    msg.header.frame_id = frame.frame_id
-    msg.user_id = int(frame.user_id)
-    msg.joint_names = list(frame.joint_names)
-    valid = (np.asarray(frame.valid, dtype=bool) & np.isfinite(frame.positions).all(axis=1)
-             & np.isfinite(frame.positions_torso).all(axis=1))
-    sensor = np.where(valid[:, None], frame.positions, 0.0)
-    torso = np.where(valid[:, None], frame.positions_torso, 0.0)
-    msg.positions = [Point(*map(float, p)) for p in sensor]
-    msg.positions_torso = [Point(*map(float, p)) for p in torso]
-    msg.valid = [bool(v) for v in valid]
-    return msg
-
-
-def skeleton_from_msg(msg) -> SkeletonFrame:
-    """The :class:`SkeletonFrame` of a Skeleton message; joints are reordered to OPENNI15."""
-    names = tuple(msg.joint_names)
-    if sorted(names) != sorted(OPENNI15.joint_names) or len(msg.positions) != len(names) \
-            or len(msg.positions_torso) != len(names) or len(msg.valid) != len(names):
-        raise ValueError(f"Skeleton message with joints {names} does not hold the 15 OpenNI joints")
-    order = [names.index(j) for j in OPENNI15.joint_names]
-    sensor = np.array([[p.x, p.y, p.z] for p in msg.positions], dtype=float)[order]
-    torso = np.array([[p.x, p.y, p.z] for p in msg.positions_torso], dtype=float)[order]
-    valid = np.array([bool(v) for v in msg.valid])[order]
-    valid &= np.isfinite(sensor).all(axis=1) & np.isfinite(torso).all(axis=1)
-    return SkeletonFrame(user_id=int(msg.user_id), stamp_ns=stamp_to_ns(msg.header.stamp),
-                         positions=np.where(valid[:, None], sensor, 0.0),
-                         positions_torso=np.where(valid[:, None], torso, 0.0), valid=valid,
-                         frame_id=msg.header.frame_id or DEFAULT_SENSOR_FRAME)
-
-
-def status_to_msg(status: TrackingStatus):
-    """An ``assisted_living/TrackingState`` message."""
-    from assisted_living.msg import TrackingState
-    msg = TrackingState()
-    msg.header.stamp = ros_time(status.stamp_ns)
-    msg.state = TrackingState.TRACKED if status.state == TRACKED else TrackingState.LOST
-    msg.user_id = int(status.user_id)
-    msg.visible_user_ids = [int(u) for u in status.visible_user_ids]
-    msg.reason = status.reason
-    return msg

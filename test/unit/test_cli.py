@@ -18,8 +18,12 @@ def project_dir(tmp_path_factory):
 
 
 def test_subcommands_are_registered(capsys):
-    for name in ("evaluate", "train", "benchmark"):
+    for name in ("evaluate", "train", "benchmark", "report"):
         assert name in cli.SUBCOMMANDS
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["report", "default-model", "--help"])
+    assert exc.value.code == 0
+    assert "OUT_DIR" in capsys.readouterr().out
     with pytest.raises(SystemExit) as exc:
         cli.main(["evaluate", "--help"])
     assert exc.value.code == 0
@@ -66,7 +70,7 @@ def test_train_then_evaluate_fixed_model(project_dir, tmp_path, capsys):
     assert "false_alarms_per_hour" in model["per_class"]["jumping"]
     assert results["hours_scanned"] == pytest.approx(9 * 60 / 30 / 3600)
     assert (out / "confusion_model.png").is_file()
-    assert "Hours scanned" in capsys.readouterr().out
+    assert "| on | project | 0.005 | n/a | n/a | " in capsys.readouterr().out  # false alarms
 
 
 def test_bad_inputs_give_one_clear_line(tmp_path, capsys):

@@ -2,9 +2,13 @@
 import numpy as np
 import pytest
 
-from assisted_living.decision import Decision, Discontinuity, WindowDecider
+from assisted_living.decision import Decision, DecisionSettings, Discontinuity, WindowDecider
 
 CLASSES = ["standing still", "sitting down", "falling down", "running"]
+
+
+def decider(risk_classes=(), **settings):
+    return WindowDecider(CLASSES, risk_classes, DecisionSettings(**settings))
 
 
 def post(label, confidence=0.9):
@@ -22,7 +26,7 @@ def feed(decider, frames):
 
 
 def test_one_decision_per_window_from_the_final_posterior():
-    d = WindowDecider(CLASSES, window_s=1.0)
+    d = decider(window_s=1.0)
     frames = [(i / 10, post("standing still")) for i in range(10)]     # 0.0 .. 0.9
     frames.append((1.0, post("sitting down", 0.6)))                    # closes the window
     events = feed(d, frames)
@@ -40,9 +44,9 @@ def test_one_decision_per_window_from_the_final_posterior():
 def test_mean_and_vote_rules():
     frames = [(0.0, post("sitting down", 0.4)), (0.1, post("sitting down", 0.4)),
               (0.2, post("standing still", 0.99)), (1.0, post("running", 0.5))]
-    mean = feed(WindowDecider(CLASSES, window_s=1.0, rule="mean"), frames)[0]
-    vote = feed(WindowDecider(CLASSES, window_s=1.0, rule="vote"), frames)[0]
-    final = feed(WindowDecider(CLASSES, window_s=1.0, rule="final"), frames)[0]
+    mean = feed(decider(window_s=1.0, rule="mean"), frames)[0]
+    vote = feed(decider(window_s=1.0, rule="vote"), frames)[0]
+    final = feed(decider(window_s=1.0, rule="final"), frames)[0]
     assert mean.label == "standing still"
     assert vote.label == "sitting down"                                 # 2 of 4 frames
     assert final.label == "running"
@@ -50,8 +54,8 @@ def test_mean_and_vote_rules():
 
 
 def test_risk_fires_early_once_per_run_after_its_minimum_time():
-    d = WindowDecider(CLASSES, risk_classes=["falling down"], window_s=5.0,
-                      risk_threshold=0.8, risk_min_s=0.3)
+    d = decider(["falling down"], window_s=5.0,
+                risk_threshold=0.8, risk_min_s=0.3)
     events = feed(d, [(0.0, post("standing still")), (0.1, post("falling down", 0.85)),
                       (0.2, post("falling down", 0.9)), (0.3, post("falling down", 0.9))])
     assert events == []                                                 # 0.2 s above: not yet
@@ -69,9 +73,9 @@ def test_risk_fires_early_once_per_run_after_its_minimum_time():
 
 
 def test_risk_below_threshold_or_interrupted_does_not_fire():
-    d = WindowDecider(CLASSES, risk_classes=["falling down", "running"], window_s=5.0,
-                      risk_threshold={"falling down": 0.8, "running": 0.95},
-                      risk_min_s={"falling down": 0.2, "running": 0.0})
+    d = decider(["falling down", "running"], window_s=5.0,
+                risk_threshold={"falling down": 0.8, "running": 0.95},
+                risk_min_s={"falling down": 0.2, "running": 0.0})
     events = feed(d, [(i / 10, post("falling down", 0.79)) for i in range(10)])
     assert events == []
     events = feed(d, [(1.0, post("falling down", 0.9)), (1.1, post("standing still")),
@@ -82,7 +86,7 @@ def test_risk_below_threshold_or_interrupted_does_not_fire():
 
 
 def test_time_backwards_and_gaps_reset_and_report():
-    d = WindowDecider(CLASSES, window_s=1.0, max_gap_s=0.5)
+    d = decider(window_s=1.0, max_gap_s=0.5)
     feed(d, [(0.0, post("standing still")), (0.1, post("standing still"))])
     events = d.update(0.05, post("sitting down"))
     assert len(events) == 1 and isinstance(events[0], Discontinuity)
@@ -97,7 +101,7 @@ def test_time_backwards_and_gaps_reset_and_report():
 
 
 def test_flush_and_reset():
-    d = WindowDecider(CLASSES, window_s=5.0)
+    d = decider(window_s=5.0)
     assert d.flush() is None
     feed(d, [(0.0, post("running")), (0.5, post("sitting down"))])
     dec = d.flush()
@@ -109,16 +113,16 @@ def test_bad_parameters_and_inputs():
     with pytest.raises(ValueError):
         WindowDecider(["a"])
     with pytest.raises(ValueError):
-        WindowDecider(CLASSES, risk_classes=["flying"])
+        decider(["flying"])
     with pytest.raises(ValueError):
-        WindowDecider(CLASSES, window_s=0)
+        decider(window_s=0)
     with pytest.raises(ValueError):
-        WindowDecider(CLASSES, rule="max")
+        decider(rule="max")
     with pytest.raises(ValueError):
-        WindowDecider(CLASSES, risk_classes=["running"], risk_threshold=1.5)
+        decider(["running"], risk_threshold=1.5)
     with pytest.raises(ValueError):
-        WindowDecider(CLASSES, risk_classes=["running"], risk_threshold={"falling down": 0.5})
-    d = WindowDecider(CLASSES)
+        decider(["running"], risk_threshold={"falling down": 0.5})
+    d = decider()
     with pytest.raises(ValueError):
         d.update(0.0, np.ones(3) / 3)
     with pytest.raises(ValueError):
@@ -127,10 +131,37 @@ def test_bad_parameters_and_inputs():
         d.update(0.0, np.full(4, np.nan))
 
 
+@pytest.mark.parametrize("name,value", [("window_s", 0.0), ("window_s", float("nan")),
+                                        ("max_gap_s", -1), ("risk_threshold", 1.5),
+                                        ("risk_threshold", 0), ("risk_min_s", -0.1),
+                                        ("window_s", True), ("rule", "max")])
+def test_settings_are_validated_once_with_their_name(name, value):
+    with pytest.raises(ValueError, match=name):
+        DecisionSettings(**{name: value})
+
+
+def test_settings_round_trip_and_per_class_values():
+    settings = DecisionSettings(window_s=4, risk_threshold={"falling down": 0.8, "running": 0.9})
+    assert settings.window_s == 4.0 and isinstance(settings.window_s, float)
+    assert DecisionSettings.from_dict(settings.to_dict()) == settings
+    assert DecisionSettings().to_dict() == {"window_s": 5.0, "risk_threshold": 0.7, "risk_min_s": 0.5,
+                                            "max_gap_s": 1.0, "rule": "final"}
+    with pytest.raises(ValueError, match="risk_threshold/running"):
+        DecisionSettings(risk_threshold={"running": 1.2})
+    with pytest.raises(ValueError, match="window_seconds"):
+        DecisionSettings.from_dict({"window_seconds": 5.0})
+    with pytest.raises(ValueError, match="given for non-risk classes"):
+        WindowDecider(CLASSES, ["falling down"], settings)
+    with pytest.raises(ValueError, match="missing for risk classes"):
+        WindowDecider(CLASSES, ["falling down", "running"],
+                      DecisionSettings(risk_min_s={"running": 0.0}))
+    assert settings.replace(max_gap_s=0.5).max_gap_s == 0.5 and settings.max_gap_s == 1.0
+
+
 # ---------------------------------------------------------------- kinematic evidence (rule 4)
 def test_early_risk_waits_for_kinematic_evidence():
-    d = WindowDecider(CLASSES, risk_classes=["falling down", "running"], window_s=10.0,
-                      risk_threshold=0.7, risk_min_s=0.2)
+    d = decider(["falling down", "running"], window_s=10.0,
+                risk_threshold=0.7, risk_min_s=0.2)
     fall = post("falling down")
     # posterior says fall from t=0, but the body only shows it from t=0.5
     events = []
@@ -143,8 +174,8 @@ def test_early_risk_waits_for_kinematic_evidence():
 
 
 def test_early_risk_never_fires_without_evidence_and_window_falls_back():
-    d = WindowDecider(CLASSES, risk_classes=["falling down", "running"], window_s=1.0,
-                      risk_threshold=0.7, risk_min_s=0.0)
+    d = decider(["falling down", "running"], window_s=1.0,
+                risk_threshold=0.7, risk_min_s=0.0)
     p = np.array([0.3, 0.05, 0.6, 0.05])       # fall favoured, standing second
     events = []
     for i in range(11):
@@ -157,7 +188,7 @@ def test_early_risk_never_fires_without_evidence_and_window_falls_back():
 
 
 def test_window_risk_decision_needs_evidence_on_one_frame_only():
-    d = WindowDecider(CLASSES, risk_classes=["falling down"], window_s=1.0, risk_threshold=0.99)
+    d = decider(["falling down"], window_s=1.0, risk_threshold=0.99)
     events = []
     for i in range(11):
         events += d.update(i / 10, post("falling down", 0.9),
@@ -171,14 +202,14 @@ def test_window_risk_decision_needs_evidence_on_one_frame_only():
 
 
 def test_no_evidence_argument_means_posterior_alone():
-    d = WindowDecider(CLASSES, risk_classes=["falling down"], window_s=1.0, risk_min_s=0.0)
+    d = decider(["falling down"], window_s=1.0, risk_min_s=0.0)
     events = feed(d, [(i / 10, post("falling down")) for i in range(11)])
     assert [(e.label, e.early) for e in events] == [("falling down", True), ("falling down", False)]
 
 
 def test_lost_decides_a_supported_risk_at_once_then_resets():
-    d = WindowDecider(CLASSES, risk_classes=["falling down", "running"], window_s=5.0,
-                      risk_threshold=0.7, risk_min_s=0.5)
+    d = decider(["falling down", "running"], window_s=5.0,
+                risk_threshold=0.7, risk_min_s=0.5)
     feed(d, [(i / 10, post("falling down")) for i in range(3)])        # 0.2 s: too short to fire
     (dec,) = d.lost(supported=frozenset({"falling down"}))
     assert dec.label == "falling down" and dec.early
@@ -194,7 +225,7 @@ def test_lost_decides_a_supported_risk_at_once_then_resets():
 
 
 def test_lost_right_after_a_window_closed_still_decides():
-    d = WindowDecider(CLASSES, risk_classes=["falling down"], window_s=1.0, risk_min_s=0.5)
+    d = decider(["falling down"], window_s=1.0, risk_min_s=0.5)
     events = feed(d, [(i / 10, post("standing still")) for i in range(8)] +
                   [(0.8, post("falling down")), (0.9, post("falling down")), (1.0, post("falling down"))])
     assert [e.early for e in events] == [False]                        # the window closed at 1.0

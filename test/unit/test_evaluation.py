@@ -4,7 +4,9 @@ import json
 import numpy as np
 import pytest
 
-from assisted_living import datasets, evaluation
+from assisted_living import cli, datasets, evaluation
+from assisted_living.classifica_config import node_decision
+from assisted_living.evaluation import report
 from assisted_living.model import ActivityModel, StreamingRecognizer
 
 from conftest import require_dataset
@@ -143,16 +145,38 @@ def test_model_stream_equals_streaming_recognizer(risk_model):
     seq.valid[100:104, seq.model.torso_index] = False   # torso not tracked: frames dropped
     seq.valid[300:320] = False        # nothing seen for 0.67 s: lost
     posteriors, events = evaluation.model_stream(risk_model, seq)
-    online, online_events = _online(StreamingRecognizer(risk_model), seq)
+    classifica = node_decision(risk_model.decision)  # the node's rule, offline by default
+    online, online_events = _online(StreamingRecognizer(risk_model, decision=classifica), seq)
     delivered = seq.valid[:, seq.model.torso_index]
     np.testing.assert_allclose(posteriors[delivered], online, atol=1e-12)
     np.testing.assert_allclose(posteriors[100:104], posteriors[[99] * 4])  # carried over
     assert _summary(events) == _summary(online_events)
     assert sum(1 for e in events if type(e).__name__ == "Decision") >= 2
     two, _ = evaluation.model_stream(risk_model, seq, base=["NBC", "SVM"])
-    pushed, _ = _online(StreamingRecognizer(risk_model, base=["NBC", "SVM"]), seq)
+    pushed, _ = _online(StreamingRecognizer(risk_model, base=["NBC", "SVM"], decision=classifica), seq)
     np.testing.assert_allclose(two[delivered], pushed, atol=1e-12)
     assert not np.allclose(two, posteriors)
+
+
+def test_offline_stream_breaks_where_classifica_does(risk_model):
+    """A gap of 0.7 s between delivered frames (the torso unseen, other joints seen, so
+    tf_listener does not report a loss) restarts classifica (max_gap_s 0.5 in
+    config/classifica.yaml) although the model's own rule (1.0 s) would bridge it."""
+    seq = synthetic_sequence("walking", "s8", n_frames=300, seed=22)
+    seq.valid[100:121, seq.model.torso_index] = False
+    assert risk_model.decision.max_gap_s == 1.0 and node_decision(risk_model.decision).max_gap_s == 0.5
+    posteriors, events = evaluation.model_stream(risk_model, seq)
+    gaps = [e for e in events if type(e).__name__ == "Discontinuity"]
+    assert [(g.reason, round(g.previous_time, 3), round(g.time, 3)) for g in gaps] == \
+        [("gap", round(seq.times[99], 3), round(seq.times[121], 3))]
+    online, online_events = _online(StreamingRecognizer(
+        risk_model, decision=node_decision(risk_model.decision)), seq)
+    np.testing.assert_allclose(posteriors[seq.valid[:, seq.model.torso_index]], online, atol=1e-12)
+    assert _summary(events) == _summary(online_events)
+    _, bridged = evaluation.model_stream(risk_model, seq, risk_model.make_decider())
+    assert not [e for e in bridged if type(e).__name__ == "Discontinuity"]
+    res = evaluation.evaluate_model(risk_model, [seq], {}, progress=False)
+    assert res["parameters"]["decision"]["max_gap_s"] == 0.5
 
 
 def test_delivered_blocks():
@@ -278,15 +302,21 @@ def test_detection_latency_and_tracking_loss(risk_model):
     assert row["tracking_lost_after_s"] == pytest.approx(1 / 30.0)
 
 
-def test_model_report_tables(tmp_path, risk_model):
-    from assisted_living import model_report
+def test_default_model_report_tables(tmp_path, risk_model, capsys):
     seq = _stand_then_jump(60)
     res = evaluation.evaluate_model(risk_model, [seq], {}, progress=False)
     for check in ("on", "off"):
         evaluation.write_results(tmp_path / check / "heldout", res)
-    heldout = model_report.heldout_table(tmp_path)
+    heldout = report.heldout_table(tmp_path)
     acc = f"{100 * res['methods']['model']['accuracy']:.2f}%"
     assert heldout.count(acc) == 2 and "| true \\ predicted |" in heldout
-    alarms = model_report.false_alarm_table(tmp_path)
+    alarms = report.heldout_false_alarm_table(tmp_path)
     assert "| on | held-out synthetic people" in alarms and "| off | **all** |" in alarms
-    assert model_report.main([]) == 2
+    assert "| hours | falling down | running | jumping |" in alarms
+    assert "n/a" in alarms  # falling down and running are not classes of this model
+    assert cli.main(["report", "default-model", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert out == report.default_model_report(tmp_path) and heldout in out and alarms in out
+    with pytest.raises(SystemExit) as usage:  # the folder is required
+        cli.main(["report", "default-model"])
+    assert usage.value.code == 2

@@ -6,8 +6,8 @@ import pytest
 import tf2_ros
 
 from assisted_living.mock.fake_tracker import (FakeTracker, FakeTrackerConfig, SimulatedUser,
-                                               nite_joint_to_tf, torso_rotations,
-                                               transforms_to_msgs)
+                                               nite_joint_to_tf, torso_rotations)
+from assisted_living.ros.tf import TfJointSource, transforms_to_msgs
 from assisted_living.sequence_io import Sequence
 from assisted_living.skeleton import KINECT20, KINECT20_TO_OPENNI15_INDEX, OPENNI15
 from assisted_living.tracking import (NS_PER_S, SkeletonTracker, TfSkeletonReader,
@@ -29,12 +29,13 @@ def _run(tracker, ticks, buffer=None):
     and after its settle time (a tick with NaN-refused joints waits that long).
     """
     buffer = buffer or tf2_ros.Buffer(debug=False)
+    source = TfJointSource(buffer)
     follower = SkeletonTracker(TfSkeletonReader(), settle_time=0.01)
     for k in range(ticks):
         stamp = T0 + k * NS_PER_S // 30
         _load(buffer, tracker.transforms(tracker.tick_time(k)), stamp)
-        first = follower.update(buffer, stamp + 1000)
-        later = follower.update(buffer, stamp + NS_PER_S // 50)
+        first = follower.update(source, stamp + 1000)
+        later = follower.update(source, stamp + NS_PER_S // 50)
         assert first.frame is None or later.frame is None
         yield k, first if first.frame is not None else later
 

@@ -406,3 +406,108 @@ def test_shipped_config_loads_and_node_config_is_checked():
                        (dict(follow_distanse=1.0), "unknown")):
         with pytest.raises(ValueError, match=match):
             FollowerNodeConfig.from_params({**shipped, **bad})
+
+
+# ---- the node's rules: the followed user, goal re-sends, the outputs ---------------------
+
+def _status(tracked, user_id, visible=()):
+    from assisted_living.tracking import LOST, TRACKED, TrackingStatus
+    return TrackingStatus(TRACKED if tracked else LOST, user_id, tuple(visible), "", 0)
+
+
+def test_the_tracker_user_is_followed_and_kept_while_lost():
+    from assisted_living.follower import FollowedUser
+    user = FollowedUser()
+    assert user.user_id is None and user.accepts(5)           # before any user: any skeleton
+    assert user.on_tracking(True, 3, (3,)) and user.user_id == 3
+    assert user.accepts(3) and not user.accepts(4)
+    assert not user.on_tracking(False, 3, ())
+    assert user.user_id == 3 and not user.accepts(4)          # still the last one
+    assert user.on_tracking(True, 4, (4,)) and user.user_id == 4
+
+
+def test_a_pinned_user_is_followed_only_while_visible():
+    from assisted_living.follower import FollowedUser
+    user = FollowedUser(2)
+    assert user.user_id == 2 and not user.accepts(1) and user.accepts(2)
+    assert not user.on_tracking(True, 1, (1,))                # the tracker follows someone else
+    assert user.on_tracking(True, 1, (1, 2))                  # ... but the pinned user is visible
+    assert user.user_id == 2
+    assert user.on_tracking(True, 2, (2,)) and not user.on_tracking(False, 2, (1,))
+    with pytest.raises(ValueError):
+        FollowedUser(-1)
+
+
+def test_the_follower_reads_tracking_states_through_the_pinned_user_rule():
+    follower = PersonFollower(FollowerParams(), pinned_user_id=2)
+    follower.enable()
+    follower.on_tracking_state(_status(True, 1, (1,)))
+    assert follower.tracking is False and follower.user_id is None
+    follower.on_tracking_state(_status(True, 1, (1, 2)))
+    assert follower.tracking is True and follower.user_id == 2
+    follower = PersonFollower()
+    follower.on_tracking_state(_status(True, 7, (7,)))
+    assert follower.tracking is True and follower.user_id == 7
+
+
+def test_goal_re_sent_only_after_moving_enough_and_waiting_enough():
+    from assisted_living.follower import GoalThrottle
+    throttle = GoalThrottle(update_distance=0.3, update_period=1.0)
+    goal = Pose2D(1.0, 0.0, 0.0)
+    assert throttle.due(goal, 0.0)                      # nothing sent yet: at once
+    throttle.sent(goal, 0.0)
+    assert not throttle.due(Pose2D(1.2, 0.0, 0.0), 5.0)   # moved 0.2 m: not worth it
+    assert not throttle.due(Pose2D(2.0, 0.0, 0.0), 0.5)   # moved 1 m, but too soon
+    assert throttle.due(Pose2D(1.0, 0.3, 0.0), 1.0)       # both limits reached
+    throttle.cleared()                                  # cancelled: the next goal at once
+    assert throttle.due(Pose2D(1.0, 0.05, 0.0), 1.1)
+    with pytest.raises(ValueError):
+        GoalThrottle(0.0, 1.0)
+
+
+def _cmd(mode, goal=None, linear=0.2, angular=0.1):
+    from assisted_living.follower import FollowerCommand
+    return FollowerCommand(linear, angular, mode, "", goal)
+
+
+def test_outputs_velocity_or_throttled_goals_and_one_stop_when_disabled():
+    from assisted_living.follower import FollowerOutput, GoalThrottle, Output
+    out = FollowerOutput(move_base=True, throttle=GoalThrottle(0.3, 1.0))
+    assert out.route(_cmd(DISABLED), 0.0) == Output()      # never active: nothing
+    goal = Pose2D(1.0, 0.0, 0.0)
+    first = out.route(_cmd(FOLLOWING, goal), 0.0)
+    assert first.goal == goal and first.twist is None and not first.cancel
+    out.goal_sent(goal, 0.0)
+    assert out.route(_cmd(FOLLOWING, Pose2D(1.1, 0.0, 0.0)), 0.5).goal is None
+    facing = out.route(_cmd(FACING), 0.6)                 # velocity again: the goal is cancelled
+    assert facing.cancel and facing.twist == (0.2, 0.1)
+    assert not out.route(_cmd(FACING), 0.7).cancel        # once
+    stop = out.route(_cmd(DISABLED), 0.8)
+    assert stop.twist == (0.0, 0.0) and not stop.cancel
+    assert out.route(_cmd(DISABLED), 0.9).twist is None   # one stop, then other nodes may drive
+    velocity_only = FollowerOutput(move_base=False, throttle=GoalThrottle(0.3, 1.0))
+    assert velocity_only.route(_cmd(FOLLOWING, goal), 0.0).twist == (0.2, 0.1)
+
+
+def test_the_mode_is_announced_on_change_and_repeated():
+    from assisted_living.follower import ModeAnnouncer
+    announcer = ModeAnnouncer(period=1.0)
+    assert announcer.update(HOLD, 0.0) == (True, True)
+    assert announcer.update(HOLD, 0.5) == (False, False)
+    assert announcer.update(HOLD, 1.0) == (True, False)
+    assert announcer.update(FACING, 1.2) == (True, True)
+
+
+def test_estimates_only_from_fresh_data_and_while_moving():
+    follower = PersonFollower(FollowerParams())
+    follower.enable()
+    follower.on_tracking(True, 1)
+    assert follower.estimates(0.0, FACING) is None            # no measurement yet
+    for k in range(10):
+        follower.on_measurement(k / RATE, 3.0 + 0.03 * k, 0.0, 1)
+    now = 9 / RATE
+    person, ahead = follower.estimates(now, FOLLOWING)
+    assert person[0] == pytest.approx(follower.predictor.position_at(now)[0])
+    assert ahead[0] > person[0]                               # walking away: ahead is farther
+    assert follower.estimates(now, HOLD) is None and follower.estimates(now, DISABLED) is None
+    assert follower.estimates(now + 2.0, FOLLOWING) is None   # stale

@@ -1,4 +1,4 @@
-"""The simulated home (assisted_living.mock.home): the Kinect's view from the robot, the
+"""The simulated home (assisted_living.sim.home): the Kinect's view from the robot, the
 tracker frames only while the person is in view, the person's answers, the demo report."""
 import math
 import pathlib
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
-from assisted_living.mock import home
+from assisted_living.sim import home
 from assisted_living.navigation import RoomBounds
 from assisted_living.skeleton import OPENNI15
 from assisted_living.synthesis.motion import Box
@@ -423,3 +423,45 @@ def test_lead_in_keeps_the_scenarios_own_realisation(scenario):
         pytest.approx([t for t, _ in own.motion.events])
 
 
+
+
+# -- what the node publishes --------------------------------------------------------------
+def test_ground_truth_state_and_changes_of_tracking_and_truth():
+    labels = ["walking"] * 3 + ["falling down"] * 87
+    sim = home.HomeSimulator(make_person(labels=labels), home.KinectSpec(acquire_delay=0.0),
+                             start="at_start", user_id=4)
+    towards, away = level_view(), level_view(yaw=math.pi)
+    first = sim.step(0.0, away)
+    assert first.label_changed and not first.tracking_changed and not sim.person_fallen
+    state = sim.state(first, away)
+    assert (state.scenario, state.user_id, state.ground_truth) == ("test", 4, "walking")
+    assert state.torso == pytest.approx(tuple(standing(3.0, 0.0, math.pi)[TORSO]))
+    assert state.kinect == pytest.approx((0.0, 0.0, 1.1, math.pi)) and not state.in_view
+    seen = sim.step(1 / 30, towards)
+    assert seen.tracking_changed and not seen.label_changed
+    state = sim.state(seen, towards)
+    assert state.tracked and state.person_depth == pytest.approx(3.0) and state.person_bearing == pytest.approx(0.0)
+    blind = sim.state(sim.step(2 / 30, None), None)
+    assert blind.kinect is None and (blind.person_depth, blind.person_bearing) == (0.0, 0.0)
+    fallen = sim.step(3 / 30, towards)
+    assert fallen.label_changed and fallen.tracking_changed and sim.person_fallen
+
+
+def test_conversation_step_takes_scripted_speech_and_the_tracking():
+    talk = home.Conversation(home.AnswerScript(when_found="follow me", when_found_delay=0.5))
+    assert talk.step(["fall_onset"], False, 0.0) is None
+    assert talk.step([], True, 10.0) is None
+    assert talk.step([], True, 10.6) == "follow me"
+    assert talk.step(["say:hello robot"], True, 20.0) == "hello robot"
+
+
+def test_simulator_description_and_output_rates():
+    data = yaml.safe_load((REPO / "config" / "home.yaml").read_text())["home_sim"]
+    cfg = home.HomeSimConfig.from_params({**data, "rate": 30.0, "state_rate": 10.0, "marker_rate": 5.0})
+    sim = cfg.simulator(str(REPO))
+    assert sim.person.duration > 20.0 and sim.user_id == cfg.person.user_id
+    text, _ = cfg.describe(sim.person)
+    assert text.startswith(f"scenario {sim.person.name} (") and "pieces of furniture" in text
+    due = [cfg.outputs_due(k) for k in range(6)]
+    assert [s for s, _ in due] == [True, False, False, True, False, False]
+    assert [m for _, m in due] == [True, False, False, False, False, False]

@@ -2,9 +2,10 @@
 import math
 
 import numpy as np
+import pytest
 from visualization_msgs.msg import Marker
 
-from assisted_living.markers import BONES_ID, JOINTS_ID, clear_markers, skeleton_markers
+from assisted_living.ros.markers import BONES_ID, JOINTS_ID, clear_markers, skeleton_markers
 from assisted_living.skeleton import OPENNI15
 from assisted_living.tracking import SkeletonFrame
 from skeleton_fixtures import walking_in_place
@@ -57,3 +58,32 @@ def test_invalid_joints_are_not_drawn():
 def test_clear_markers_deletes_all():
     array = clear_markers("openni_depth_frame")
     assert [m.action for m in array.markers] == [Marker.DELETEALL]
+
+
+def test_the_simulated_home_is_drawn():
+    from types import SimpleNamespace
+    from assisted_living.navigation import RoomBounds
+    from assisted_living.ros.markers import home_markers
+    from assisted_living.ros.time import to_time
+    from assisted_living.sim.home import KinectSpec, furniture_from_dicts
+    boxes = furniture_from_dicts([{"kind": "table", "center": [1.0, 0.5], "size": [1.0, 0.6],
+                                   "height": 0.75}])
+    joints = walking_in_place(1).positions[0] + [2.0, 0.0, 0.0]
+    tick = SimpleNamespace(tracked=True, in_view=True, joints_world=joints, label="walking")
+    array = home_markers(RoomBounds(-1.0, 4.0, -2.0, 2.0), boxes, KinectSpec(), tick, "map",
+                         "openni_depth_frame", to_time(5))
+    by_ns = {}
+    for m in array.markers:
+        by_ns.setdefault(m.ns, []).append(m)
+    assert sorted(by_ns) == ["furniture", "kinect_view", "person", "robot", "room"]
+    assert len(by_ns["room"][0].points) == 5 and by_ns["room"][0].header.frame_id == "map"
+    table = by_ns["furniture"][0]
+    assert (table.pose.position.x, table.pose.position.z) == (1.0, pytest.approx(0.375))
+    bones, label = by_ns["person"]
+    assert len(bones.points) == 2 * len(OPENNI15.bones) and label.text == "walking (tracked)"
+    view = by_ns["kinect_view"][0]
+    assert view.header.frame_id == "openni_depth_frame" and view.frame_locked
+    assert len(view.points) == 2 * (8 + 4) and view.color.g > 0.5       # green: in view
+    assert by_ns["robot"][0].header.frame_id == "base_link"
+    for m in array.markers:
+        assert all(math.isfinite(v) for p in m.points for v in (p.x, p.y, p.z))

@@ -88,7 +88,8 @@ def test_save_load_round_trip_without_pickle(trained, tmp_path):
     loaded = ActivityModel.load(tmp_path / "m", joint_model="openni15")
     seq = synthetic_sequence("walking", "s9", seed=7)
     np.testing.assert_array_equal(loaded.posteriors(seq), trained.posteriors(seq))
-    assert loaded.decision_params == trained.decision_params
+    assert loaded.decision == trained.decision
+    assert spec["decision"] == trained.decision.to_dict()
 
 
 def _edit_spec(path, edit):

@@ -113,6 +113,19 @@ def test_scheduler_sends_every_period_cancels_on_person():
     assert s.step(20.1) is None
 
 
+def test_scheduler_first_goal_waits_first_goal_after():
+    s = ExplorationScheduler(goal_period=5.0, first_goal_after=2.0)
+    assert [s.step(t) for t in (10.0, 11.0, 11.9)] == [None, None, None]   # from the first step
+    assert s.step(12.0) == "send"; s.goal_sent(12.0)
+    assert s.step(16.9) is None and s.step(17.0) == "send"
+    found = ExplorationScheduler(first_goal_after=2.0)
+    found.step(0.0)
+    found.on_person(1.0, True)              # picked up while waiting: no goal at all
+    assert "send" not in [found.step(t) for t in (1.0, 2.0, 8.0)]
+    with pytest.raises(ValueError, match="first_goal_after"):
+        ExplorationScheduler(first_goal_after=-1.0)
+
+
 def _search(s, t0, t1, dt=0.1):
     """Step the scheduler from t0 to t1, sending every goal it asks for: [(t, action, state)]."""
     out = []
@@ -244,12 +257,32 @@ def test_shipped_config_loads_and_node_config_is_checked():
     shipped = yaml.safe_load((REPO / "config" / "navigation.yaml").read_text())
     cfg = NavigationGoalsConfig.from_params(shipped)
     assert cfg.goal_period == 5.0 and cfg.goal_frame == "map"
+    assert cfg.scheduler().first_goal_after == NavigationGoalsConfig.first_goal_after == 0.0
     assert cfg.search_plan().order[0] == "predicted"   # the Kalman prediction is looked at first
     assert cfg.search_plan() == SearchPlan()           # the YAML states the library defaults
     assert isinstance(cfg.generator().sample(), Pose2D)
     for bad, match in ((dict(goal_period=0.0), "goal_period"), (dict(bounds=None), "bounds"),
                        (dict(bounds={"x_min": 0}), "missing"), (dict(margin=5.0), "no room"),
                        (dict(use_map="yes"), "use_map"), (dict(map_free_threshold=101), "0..100"),
+                       (dict(first_goal_after=-1.0), "first_goal_after"),
                        (dict(goal_periode=1.0), "unknown")):
         with pytest.raises(ValueError, match=match):
             NavigationGoalsConfig.from_params({**shipped, **bad})
+
+
+def test_the_goal_of_each_action():
+    s = ExplorationScheduler(goal_period=5.0, search=SearchPlan(look_around_turns=4))
+    generator = RandomGoalGenerator(ROOM, seed=3)
+    robot = Pose2D(0.0, 0.0, 0.0)
+    faced = s.goal("face", robot, generator, target=(0.0, 1.0))
+    assert (faced.x, faced.y) == (0.0, 0.0) and faced.yaw == pytest.approx(math.pi / 2)
+    looked = s.goal("look", robot, generator)                 # nothing known: counter-clockwise
+    assert (looked.x, looked.y) == (0.0, 0.0) and looked.yaw == pytest.approx(math.pi / 2)
+    assert s.goal("face", robot, generator).yaw == pytest.approx(math.pi / 2)  # no target: a look
+    sent = s.goal("send", robot, generator)
+    assert ROOM.contains(sent.x, sent.y) and robot.distance_to(sent.x, sent.y) >= 0.5
+    unknown = s.goal("face", None, generator, target=(0.0, 1.0))   # robot pose unknown: explore
+    assert ROOM.contains(unknown.x, unknown.y)
+    cornered = RandomGoalGenerator(RoomBounds(0.0, 1.0, 0.0, 1.0), margin=0.3, min_distance=5.0)
+    with pytest.raises(RuntimeError):
+        s.goal("send", Pose2D(0.5, 0.5, 0.0), cornered)

@@ -114,4 +114,17 @@ def test_resample_to_a_steady_rate_interpolates_and_keeps_breaks():
     assert list(out.labels[:8]) == ["walk"] * 8 and out.labels[-1] == "sitDown"
     assert seq.rate_hz == 12.0 and len(seq) == 13                          # input untouched
     with pytest.raises(ValueError, match="rate_hz"):
-        resample(seq, 0.0)
+        resample(seq, 0.0, 0.5)
+    with pytest.raises(ValueError, match="max_gap_s"):
+        resample(seq, 30.0, 0.0)
+
+
+def test_one_stream_break_test_for_frames_and_arrays():
+    from assisted_living.preprocessing import stream_break, stream_breaks
+    assert not stream_break(1.0, 1.5, 0.5) and stream_break(1.0, 1.51, 0.5)
+    assert stream_break(1.0, 0.9, 0.5) and not stream_break(1.0, 1.0, 0.5)
+    assert stream_break(1.0, 1.0, 0.5, repeated_breaks=True)
+    times = [0.0, 0.1, 0.7, 0.6, 0.6, 0.7]
+    assert stream_breaks(times, 0.5) == [(0, 2), (2, 3), (3, 6)]
+    assert stream_breaks(times, 0.5, repeated_breaks=True) == [(0, 2), (2, 3), (3, 4), (4, 6)]
+    assert stream_breaks([], 0.5) == [(0, 0)] and stream_breaks([3.0], 0.5) == [(0, 1)]

@@ -10,6 +10,7 @@ from assisted_living.reaction import (ASKING, CALLING_FOR_HELP, FOLLOWING, MONIT
                                       WAITING_FOR_ANSWER, WARNING, ActivityEvent, CallForHelp,
                                       EnableFollower, Listen, Note, ReactionMachine,
                                       ReactionTable, ReactionTableError, Say, StateChange)
+from assisted_living.speech.vocabulary import normalise_phrase
 
 from conftest import REPO
 
@@ -145,10 +146,10 @@ def test_phrases(table, text, intents):
     assert table.intents(text) == intents
 
 
-def test_normalize_phrase():
-    assert rx.normalize_phrase(" Please,  HELP me!\n") == "please help me"
-    assert rx.normalize_phrase("Don't!") == "don't"
-    assert rx.normalize_phrase("123") == ""
+def test_phrases_are_normalised_as_the_recogniser_publishes_them():
+    assert normalise_phrase(" Please,  HELP me!\n") == "please help me"
+    assert normalise_phrase("Don't!") == "don't"
+    assert normalise_phrase("123") == ""
 
 
 @pytest.mark.parametrize("changes, message", [
@@ -387,7 +388,7 @@ def test_yes_calls_for_help(table, answer):
     effects = d.hear(answer)
     assert d.state == CALLING_FOR_HELP
     [call] = _of(effects, CallForHelp)
-    assert call.answer == rx.normalize_phrase(answer) and call.activity.label == "falling down"
+    assert call.answer == normalise_phrase(answer) and call.activity.label == "falling down"
     assert call.activity.posteriors == (0.9, 0.1)
     assert _says(effects) == [table.dialogue.yes_text] and Listen(False) in effects
 

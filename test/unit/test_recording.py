@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 import tf2_ros
 
-from assisted_living.mock.fake_tracker import FakeTracker, SimulatedUser, transforms_to_msgs
+from assisted_living.mock.fake_tracker import FakeTracker, SimulatedUser
+from assisted_living.ros.tf import TfJointSource, transforms_to_msgs
 from assisted_living.recording import RecordingSession, SequenceRecorder, part_path
 from assisted_living.sequence_io import read_sequence
 from assisted_living.tracking import NS_PER_S, SkeletonFrame, SkeletonTracker, TfSkeletonReader
@@ -58,7 +59,7 @@ def test_replayed_sequence_records_back_to_itself(tmp_path):
         stamp = T0 + k * NS_PER_S // 30
         for msg in transforms_to_msgs(fake.transforms(fake.tick_time(k)), stamp):
             buffer.set_transform(msg, "test")
-        rec.add(follower.update(buffer, stamp + 1000).frame)
+        rec.add(follower.update(TfJointSource(buffer), stamp + 1000).frame)
     path = tmp_path / "back.alseq"
     rec.save(path)
     back = read_sequence(path)

@@ -7,7 +7,7 @@ from assisted_living.skeleton import get_joint_model
 from assisted_living.synthesis import (CONFOUNDER_ACTIVITIES, DEFAULT_MODEL_LABELS,
                                        SYNTHETIC_ACTIVITIES, draw_subject, draw_subjects,
                                        synthesize_motion, synthesize_sequence)
-from assisted_living.synthesis.activities import FALL_DIRECTIONS, OTHER
+from assisted_living.synthesis.movements import FALL_DIRECTIONS, OTHER
 from assisted_living.synthesis.body import LM, centre_of_mass
 from assisted_living.synthesis.motion import FURNITURE_SLAB, support_height
 from assisted_living.synthesis.subjects import HEIGHT_RANGE

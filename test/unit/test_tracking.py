@@ -1,4 +1,5 @@
-"""Skeletons from a hand-filled tf2 buffer: both frames exact, user policy, lost users, invalid joints."""
+"""Skeletons from a hand-filled tf2 buffer: both frames exact, user policy, lost users, invalid
+joints, and their messages."""
 import math
 
 import numpy as np
@@ -8,10 +9,14 @@ from geometry_msgs.msg import TransformStamped
 
 from assisted_living.mock.fake_tracker import torso_rotations
 from assisted_living.skeleton import OPENNI15
+from assisted_living.ros.skeleton import (skeleton_from_msg, skeleton_to_msg, status_from_msg,
+                                          status_to_msg)
+from assisted_living.ros.tf import TfJointSource
+from assisted_living.ros.time import to_time as ros_time
 from assisted_living.tracking import (LOST, NS_PER_S, TRACKED, ListenerConfig, SkeletonTracker,
-                                      TfSkeletonReader, choose_user, matrix_quaternion,
-                                      quaternion_matrix, ros_time, sides_look_swapped,
-                                      skeleton_from_msg, skeleton_to_msg, tracker_frame_bases)
+                                      TfSkeletonReader, TrackingStatus, choose_user, is_fresh,
+                                      matrix_quaternion, quaternion_matrix, sides_look_swapped,
+                                      tracker_frame_bases)
 from skeleton_fixtures import walking_in_place
 
 SENSOR = "openni_depth_frame"
@@ -40,8 +45,15 @@ def fill(buffer, uid, positions, rotation, stamp_ns, skip=(), bases=OPENNI15.joi
             buffer.set_transform(_msg(f"{name}_{uid}", stamp_ns, positions[j], rotation), "test")
 
 
+class Source(TfJointSource):
+    """The tracker's joint source over a buffer that the tests fill."""
+
+    def set_transform(self, msg, authority):
+        self.buffer.set_transform(msg, authority)
+
+
 def new_buffer():
-    return tf2_ros.Buffer(debug=False)
+    return Source(tf2_ros.Buffer(debug=False))
 
 
 class DuckBuffer:
@@ -106,7 +118,7 @@ def test_quaternion_helpers_round_trip():
 
 def test_user_ids_come_from_frame_names_only():
     seq = walking_in_place(1)
-    for buffer in (new_buffer(), DuckBuffer()):
+    for buffer in (new_buffer(), Source(DuckBuffer())):
         fill(buffer, 1, seq.positions[0], [0, 0, 0, 1], T0)
         fill(buffer, 12, seq.positions[0], [0, 0, 0, 1], T0)
         buffer.set_transform(_msg("head", T0, [1, 0, 0], [0, 0, 0, 1]), "t")        # default user
@@ -146,7 +158,7 @@ def test_invalid_joints_missing_stale_and_nan():
     frame = reader.read(buffer, 2).frame
     assert not frame.valid[head] and frame.valid.sum() == 14
     # NaN never reaches the frame (tf2 itself refuses NaN, so use a buffer that keeps it)
-    duck = DuckBuffer()
+    duck = Source(DuckBuffer())
     positions = seq.positions[2].copy()
     positions[foot] = [np.nan, 1.0, 1.0]
     fill(duck, 1, positions, [0, 0, 0, 1], T0)
@@ -170,7 +182,7 @@ def test_torso_missing_drops_the_frame():
     result = reader.read(buffer, 1)
     assert result.frame is None and result.dropped and "older" in result.reason
     # a NaN torso (duck buffer) is dropped too
-    duck = DuckBuffer()
+    duck = Source(DuckBuffer())
     positions = seq.positions[0].copy()
     positions[TORSO] = np.nan
     fill(duck, 1, positions, [0, 0, 0, 1], T0)
@@ -336,3 +348,18 @@ def test_a_user_without_torso_is_never_chosen():
     tracker = _tracker()
     out = tracker.update(buffer, T0 + 1)
     assert out.frame is None and tracker.state == LOST and tracker.visible_user_ids == ()
+
+
+def test_the_person_lost_rule_is_the_lost_timeout():
+    timeout = int(0.3 * NS_PER_S)
+    assert is_fresh(T0, T0 + timeout, timeout)
+    assert not is_fresh(T0, T0 + timeout + 1, timeout)
+
+
+def test_tracking_state_message_round_trip():
+    status = TrackingStatus(TRACKED, 3, (2, 3), "new user 3", T0 + 7)
+    msg = status_to_msg(status)
+    assert msg.state == msg.TRACKED and list(msg.visible_user_ids) == [2, 3]
+    assert status_from_msg(msg) == status and status_from_msg(msg).tracked
+    lost = status_from_msg(status_to_msg(TrackingStatus(LOST, 3, (), "gone", T0)))
+    assert lost.state == LOST and not lost.tracked

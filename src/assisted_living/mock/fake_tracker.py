@@ -12,7 +12,7 @@ Here the input is one :class:`~assisted_living.sequence_io.Sequence` per simulat
 (already on REP 103 axes), so a tick is: pick each active user's frame for the tick's time,
 optionally move it (user offset, the sensor's pose for a simulated home), add noise or NaN,
 and name the frames. :class:`FakeTracker` does that and returns plain :class:`TfTransform`
-objects; :func:`transforms_to_msgs` builds the ``geometry_msgs/TransformStamped`` list.
+objects; ``ros.tf.transforms_to_msgs`` builds the ``geometry_msgs/TransformStamped`` list.
 
 Differences from the real tracker, by design: one stamp per tick for all joints (the real
 one calls ``now()`` per joint, microseconds apart), and a joint marked invalid in the
@@ -31,7 +31,7 @@ from ..params import config_from_params
 from ..sequence_io import Sequence
 from ..skeleton import KINECT20_TO_OPENNI15_INDEX, OPENNI15
 from ..tracking import (DEFAULT_SENSOR_FRAME, SIDES, matrix_quaternion, quaternion_matrix,
-                        ros_time, tracker_frame_bases)
+                        tracker_frame_bases)
 
 IDENTITY_QUATERNION = np.array([0.0, 0.0, 0.0, 1.0])
 
@@ -256,24 +256,6 @@ class FakeTracker:
                                            f"{self.frame_prefix}{self.frame_bases[j]}{suffix}",
                                            tick.positions[j].copy(), tick.torso_rotation.copy()))
         return out
-
-
-def transforms_to_msgs(transforms: List[TfTransform], stamp_ns: int) -> list:
-    """``geometry_msgs/TransformStamped`` messages of one tick, all with ``stamp_ns``."""
-    from geometry_msgs.msg import TransformStamped
-    stamp = ros_time(stamp_ns)
-    msgs = []
-    for tf in transforms:
-        m = TransformStamped()
-        m.header.stamp = stamp
-        m.header.frame_id = tf.parent
-        m.child_frame_id = tf.child
-        m.transform.translation.x, m.transform.translation.y, m.transform.translation.z = (
-            float(v) for v in tf.translation)
-        (m.transform.rotation.x, m.transform.rotation.y, m.transform.rotation.z,
-         m.transform.rotation.w) = (float(v) for v in tf.rotation)
-        msgs.append(m)
-    return msgs
 
 
 @dataclass

@@ -7,14 +7,14 @@ Layers (docs/synthesis.md):
 * :mod:`.subjects` - synthetic subjects drawn from documented distributions;
 * :mod:`.motion` - contacts, support and the root path; segments chained into a
   :class:`~.motion.SyntheticMotion` in the world (room) frame;
-* :mod:`.activities` - the 8 thesis activities, the fall confounders and transitions;
+* :mod:`.movements` - the 8 thesis activities, the fall confounders and transitions;
 * :mod:`.sensor` - the Kinect pose and the tracker's errors, to the sensor frame;
 * :mod:`.generate` - sequences and datasets (``Sequence``, the ``.alseq`` format);
 * :mod:`.scenarios` - scripted streams from YAML (config/scenarios/);
 * :mod:`.calibration` - fitted parameters (``calibration.json``) and literature priors.
 """
-from .activities import (CONFOUNDER_ACTIVITIES, DEFAULT_MODEL_LABELS, OTHER,
-                         SYNTHETIC_ACTIVITIES, TRANSITION_ACTIVITIES)
+from .movements import (CONFOUNDER_ACTIVITIES, DEFAULT_MODEL_LABELS, OTHER,
+                        SYNTHETIC_ACTIVITIES, TRANSITION_ACTIVITIES)
 from .generate import (ViewSampler, dataset, motion_to_sequence, resolve_activities,
                        synthesize_motion, synthesize_sequence)
 from .motion import SyntheticMotion

@@ -9,7 +9,7 @@ import numpy as np
 
 from .. import activities as thesis
 from ..skeleton import get_joint_model
-from .activities import CONFOUNDER_ACTIVITIES
+from .movements import CONFOUNDER_ACTIVITIES
 from .body import LM, centre_of_mass
 from .generate import synthesize_motion, synthesize_sequence
 from .motion import support_height

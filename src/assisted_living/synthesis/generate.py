@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import activities as thesis
 from ..sequence_io import Sequence
-from . import activities as acts
+from . import movements as acts
 from .calibration import sensor_model, sway_params, tracker_profile
 from .motion import MotionBuilder, SyntheticMotion
 from .sensor import SensorModel, SensorPose, observe, person_in_view

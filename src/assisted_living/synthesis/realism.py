@@ -29,7 +29,7 @@ from .generate import ViewSampler, make_builder, motion_to_sequence, streams, sy
 from .poses import SwayParams
 from .sensor import SensorModel, SensorPose
 from .subjects import draw_subjects
-from . import activities as acts
+from . import movements as acts
 
 ASSUMED_MEAN_HEIGHT = 1.70
 BANDS_HZ = ((0.1, 0.3), (0.3, 0.6), (0.6, 1.2), (1.2, 2.5), (2.5, 5.0), (5.0, 10.0), (10.0, 15.0))

@@ -28,7 +28,7 @@ import numpy as np
 import yaml
 
 from ..sequence_io import Sequence
-from . import activities as acts
+from . import movements as acts
 from .calibration import NOISE_KINDS, sensor_model
 from .generate import RATE_HZ, make_builder, motion_to_sequence
 from .motion import SyntheticMotion

@@ -1,10 +1,11 @@
 """The simulated home's run judged: decisions against the truth, losses and re-acquisition,
 the following distance, the jump warning, the checks and the report folder."""
 import json
+import math
 
 import pytest
 
-from assisted_living.home_run import RunReport, StateSample, checks, format_summary, judge, write_report
+from assisted_living.sim.run_report import RunReport, StateSample, checks, format_summary, judge, write_report
 from assisted_living.navigation import RoomBounds
 
 CLASSES = ["walking", "standing still", "falling down", "jumping"]
@@ -186,3 +187,66 @@ def test_the_following_distance_goal_is_the_followers_own():
     assert s["follow_distance_goal_m"] == 2.0
     assert any(p.startswith("following distance 2 +- 0.3 m") for p in judge(s))   # 2.6 is 0.6 off
     assert RunReport().summary()["follow_distance_goal_m"] == 2.5                  # FollowerParams'
+
+
+def _home(t, tracked=True, finished=False, in_view=True, kinect=(0.0, 0.0, 1.1, 0.0)):
+    from assisted_living.sim.home import HomeState
+    return HomeState("fall", t, 30.0, True, finished, "walking", 1, (3.0, 1.0, 1.0), in_view,
+                     tracked, kinect, 3.0, 0.1)
+
+
+def test_the_status_line_and_when_the_run_is_over():
+    from assisted_living.decision import Decision
+    from assisted_living.reaction import ASKING, MONITORING
+    report = RunReport()
+    report.begin(0.0)
+    line = report.status_line(1.0, None)
+    assert "robot (unknown)" in line and "home_sim not up yet" in line and "tracking -" in line
+    assert "decision -" in line and "reaction -" in line and not report.scenario_over()
+    report.on_ground_truth("walking", 0.0)
+    report.on_home_state(_home(2.0), (0.5, -0.5, 0.0), 2.0)
+    assert report.samples[-1] == StateSample(2.0, True, (3.0, 1.0), (0.5, -0.5, 0.0), True, False)
+    report.on_tracking(True, 2.0)
+    report.on_navigation_state("person_tracked", 2.0)
+    report.on_decided(Decision("walking", [0.9, 0.1], 0.0, 2.0, 60, False, 0.9),
+                      ["walking", "standing still"], 2.1)
+    report.on_alert("i1", False, 2.2)
+    line = report.status_line(3.0, (0.5, -0.5, math.pi / 2))
+    assert "robot (+0.50, -0.50,  +90 deg) person_tracked" in line
+    assert "truth 'walking' person tracked 3.0 m  +6 deg" in line
+    assert "tracking TRACKED" in line and "decision 'walking' = 'walking'" in line
+    assert "alerts 1" in line and report.tracked_times == [2.0]
+    report.on_home_state(_home(30.0, finished=True), None, 30.0)
+    report.on_reaction_state(ASKING, 30.0)
+    assert not report.scenario_over()                 # a dialogue under way
+    report.on_reaction_state(MONITORING, 31.0)
+    assert report.scenario_over()
+    report.on_tracking(False, 31.0)
+    assert "tracking LOST" in report.status_line(32.0, None)
+
+
+def test_the_run_ends_after_its_duration_or_once_settled_after_the_scenario():
+    from assisted_living.sim.run_report import RunEnd
+    fixed = RunEnd(duration=5.0)
+    assert fixed.check(4.0, True) is None and fixed.check(5.0, False) == ""
+    end = RunEnd(duration=0.0, max_duration=100.0, settle=3.0)
+    assert end.check(1.0, True) is None and end.check(3.5, False) is None   # over, then not again
+    assert end.check(4.0, True) is None and end.check(6.9, True) is None
+    assert end.check(7.0, True) == ""
+    assert "max_duration 100" in RunEnd(max_duration=100.0).check(100.0, False)
+
+
+def test_replies_alert_table_and_conclusion(tmp_path):
+    from types import SimpleNamespace
+    from assisted_living.sim.run_report import conclude, expects_alert, journal_records
+    assert expects_alert(["yes"]) and expects_alert([""]) and expects_alert([])
+    assert not expects_alert(["No!", "yes"])
+    table = SimpleNamespace(reactions={"jumping": SimpleNamespace(action="warn", text=JUMP_TEXT),
+                                       "falling down": SimpleNamespace(action="ask_for_help", text="?")},
+                            phrases={"follow": ("follow me",)})
+    report = RunReport.from_table("Do you need help?", table, window_s=4.0, follow_distance=2.0)
+    assert report.warnings == {"jumping": "please do not jump jumping is not allowed here"}
+    assert report.follow_phrases == {"follow me"} and report.window_s == 4.0
+    summary = conclude(report, [], "journal.jsonl")
+    assert summary["journal"] == "journal.jsonl" and summary["problems"] == judge(summary)
+    assert journal_records(str(tmp_path / "missing.jsonl")) == ([], [])

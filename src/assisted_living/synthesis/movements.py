@@ -1,4 +1,5 @@
-"""Activity generators: the 8 thesis activities, the fall confounders and two transitions.
+"""The synthesiser's movements: one generator for each of the 8 thesis activities, the fall
+confounders and two transitions.
 
 Each generator ``fn(builder, duration, **options)`` appends ``duration`` seconds labelled
 with its class to a :class:`~.motion.MotionBuilder`, starting from wherever the previous
@@ -10,7 +11,7 @@ whole jump, are labelled ``standing still``: that is what the person is doing.
 
 Joint-angle shapes follow the normative curves of Winter (2009, chapter on gait) for
 walking, of Novacheck (Gait & Posture 1998) for running, and of the fall-kinematics
-literature (falls lose their height in 0.5-1.5 s; the issue and e.g. Bourke et al. 2007)
+literature (falls lose their height in 0.5-1.5 s; e.g. Bourke et al. 2007)
 for falls; see docs/synthesis.md.
 """
 from dataclasses import dataclass

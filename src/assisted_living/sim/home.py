@@ -21,9 +21,10 @@ No ROS here; ``nodes/home_sim`` reads the Kinect's pose from tf, calls
   Kinect's every tick, so the frames are exactly what openni_tracker would broadcast.
 * **The person's answers** (:class:`AnswerScript`, :class:`Conversation`): when the robot has
   finished saying its question, the scripted reply is due ``delay`` s later.
-The demo's bookkeeping and checks are in :mod:`assisted_living.home_run`.
+The demo's bookkeeping and checks are in :mod:`assisted_living.sim.run_report`.
 """
 import math
+import os
 from dataclasses import dataclass, field
 from typing import List, Mapping, Optional, Sequence as SequenceType, Tuple
 
@@ -36,7 +37,7 @@ from ..skeleton import OPENNI15
 from ..speech.vocabulary import normalise_phrase
 from ..synthesis.sensor import FOV_H_DEG, FOV_V_DEG
 from ..tracking import DEFAULT_SENSOR_FRAME, SIDES, quaternion_matrix
-from .fake_tracker import FakeTracker, SimulatedUser, TfTransform
+from ..mock.fake_tracker import FakeTracker, SimulatedUser, TfTransform
 
 KINECT_FOV_H_DEG = FOV_H_DEG      # 57 degrees
 KINECT_FOV_V_DEG = FOV_V_DEG      # 43 degrees
@@ -471,6 +472,27 @@ class HomeTick:
     joints_world: np.ndarray          # the noise-free joints (15, 3)
     torso_sensor: Optional[np.ndarray]  # the true torso in the sensor frame (None without a view)
     events: List[str] = field(default_factory=list)   # scenario events passed in this tick
+    tracking_changed: bool = False    # tracked now and not in the previous tick, or the reverse
+    label_changed: bool = False       # the ground truth differs from the previous tick's (or first)
+
+
+@dataclass(frozen=True)
+class HomeState:
+    """The simulated home's ground truth at one tick (assisted_living/HomeSimState)."""
+
+    scenario: str                     # the scenario's name
+    scenario_time: float              # s into the scenario (0 until it starts)
+    scenario_duration: float          # s until its last frame
+    started: bool
+    finished: bool
+    ground_truth: str                 # the person's true activity now
+    user_id: int                      # the person's openni_tracker user id
+    torso: Tuple[float, float, float]  # the true (noise-free) torso, world frame
+    in_view: bool
+    tracked: bool
+    kinect: Optional[Tuple[float, float, float, float]] = None  # x, y, z, yaw; None: pose unknown
+    person_depth: float = 0.0         # the true torso in the Kinect's frame: depth (m) ...
+    person_bearing: float = 0.0       # ... and bearing (rad, left positive), when the pose is known
 
 
 class HomeSimulator:
@@ -502,10 +524,17 @@ class HomeSimulator:
         self.found_time: Optional[float] = None
         self._in_view_since: Optional[float] = None
         self._last_scenario_time = -math.inf
+        self._last_tick: Optional[HomeTick] = None
 
     @property
     def started(self) -> bool:
         return self.start == "at_start" or self.found_time is not None
+
+    @property
+    def person_fallen(self) -> bool:
+        """The person's true activity, as of the last step, is falling down."""
+        from ..activities import FALLING_DOWN
+        return self._last_tick is not None and self._last_tick.label == FALLING_DOWN
 
     def scenario_time(self, now: float) -> float:
         if self.first_time is None:
@@ -540,10 +569,25 @@ class HomeSimulator:
                   if self.started and self._last_scenario_time < te <= t]
         if self.started:
             self._last_scenario_time = t
-        return HomeTick(now, t, frame, str(self.person.labels[frame]), self.started,
-                        self.started and t >= self.person.duration, in_view, tracked, transforms,
-                        joints, None if view is None else view.to_sensor(joints[OPENNI15.torso_index]),
-                        passed)
+        label, last = str(self.person.labels[frame]), self._last_tick
+        self._last_tick = HomeTick(
+            now, t, frame, label, self.started, self.started and t >= self.person.duration,
+            in_view, tracked, transforms, joints,
+            None if view is None else view.to_sensor(joints[OPENNI15.torso_index]), passed,
+            tracked != (last is not None and last.tracked), last is None or label != last.label)
+        return self._last_tick
+
+    def state(self, tick: HomeTick, view: Optional[SensorView]) -> HomeState:
+        """The ground truth of ``tick``, with the Kinect at ``view``."""
+        kinect, depth, bearing = None, 0.0, 0.0
+        if view is not None:
+            kinect = (*map(float, view.translation), view.yaw)
+            depth = float(tick.torso_sensor[0])
+            bearing = float(np.arctan2(tick.torso_sensor[1], tick.torso_sensor[0]))
+        return HomeState(self.person.name, tick.scenario_time, self.person.duration, tick.started,
+                         tick.finished, tick.label, self.user_id,
+                         tuple(map(float, tick.joints_world[OPENNI15.torso_index])),
+                         tick.in_view, tick.tracked, kinect, depth, bearing)
 
 
 # -- the person's answers -----------------------------------------------------------------
@@ -684,6 +728,16 @@ class Conversation:
         it is due once the robot is quiet."""
         self._scripted.append(text)
 
+    def step(self, events: SequenceType[str], tracked: bool, now: float) -> Optional[str]:
+        """One simulator tick: its scenario ``events`` (``say:`` ones are scripted speech),
+        whether the person is tracked; returns what the person says now, if anything."""
+        from ..synthesis.scenarios import SPEECH_EVENT
+        for name in events:
+            if name.startswith(SPEECH_EVENT):
+                self.scripted(name[len(SPEECH_EVENT):])
+        self.person_tracked(tracked, now)
+        return self.due(now)
+
     def due(self, now: float) -> Optional[str]:
         reply = self._due_reply(now)
         if reply is not None or self._pending is not None:
@@ -755,6 +809,33 @@ class HomeSimConfig:
     FLAT = ("world_frame", "map_frame", "sensor_frame", "rate", "state_rate", "marker_rate",
             "max_pose_age", "publish_map", "map_resolution", "output_dir", "sides")
 
+    def simulator(self, package_dir: str = "") -> "HomeSimulator":
+        """The simulator of this configuration; a relative ``person.scenario_file`` is
+        relative to ``package_dir`` (config/scenarios/...)."""
+        p = self.person
+        path = os.path.join(package_dir, p.scenario_file) if package_dir else p.scenario_file
+        person = SimulatedPerson.from_scenario(path, p.placement, p.seed, p.lead_in_s)
+        return HomeSimulator(person, self.kinect, p.start, p.user_id, self.furniture, self.rate,
+                             self.sensor_frame, self.sides)
+
+    def describe(self, person: "SimulatedPerson") -> Tuple[str, Optional[str]]:
+        """What the simulator runs, and a warning when the scenario's own Kinect lost the
+        person (frames re-observed or left noise-free), else None."""
+        room = self.room
+        text = (f"scenario {person.name} ({person.duration:.1f} s, start {self.person.start}), "
+                f"room x [{room.x_min}, {room.x_max}] y [{room.y_min}, {room.y_max}], "
+                f"{len(self.furniture)} pieces of furniture, replies {list(self.answers.replies)}")
+        lost = person.refilled_frames + person.noise_free_frames
+        warning = (f"the scenario's Kinect lost the person for {lost} frames; re-observed "
+                   f"{person.refilled_frames}, noise-free {person.noise_free_frames}") if lost else None
+        return text, warning
+
+    def outputs_due(self, tick: int) -> Tuple[bool, bool]:
+        """Whether tick number ``tick`` (0, 1, ... at ``rate``) sends the state (at about
+        ``state_rate``) and the markers (``marker_rate``)."""
+        return (tick % max(1, int(round(self.rate / self.state_rate))) == 0,
+                tick % max(1, int(round(self.rate / self.marker_rate))) == 0)
+
     @classmethod
     def from_params(cls, params: Mapping) -> "HomeSimConfig":
         """From the ``~`` dict; unknown keys and bad values raise ValueError naming them."""
@@ -806,5 +887,5 @@ class HomeSimConfig:
 
 __all__ = ["KINECT_FOV_H_DEG", "KINECT_FOV_V_DEG", "KINECT_RANGE_M", "SensorView", "KinectSpec",
            "segment_hits_box", "furniture_from_dicts", "occupancy_grid", "Placement",
-           "body_rotations", "SimulatedPerson", "HomeTick", "HomeSimulator", "AnswerScript",
+           "body_rotations", "SimulatedPerson", "HomeTick", "HomeState", "HomeSimulator", "AnswerScript",
            "Conversation", "PersonConfig", "HomeSimConfig"]

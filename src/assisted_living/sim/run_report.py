@@ -1,8 +1,9 @@
 """The simulated home's run, judged: what the demo monitor saw, the figures and checks of the
 demo's summary, and its report (summary.json, summary.md, timeline.png, map.png).
 
-No ROS here; ``nodes/demo_monitor`` feeds a :class:`RunReport` from the topics and calls
-:func:`write_report`. Every ``on_*`` takes ``now`` (s, the ROS clock the stamps are on).
+No ROS here; ``nodes/demo_monitor`` feeds a :class:`RunReport` from the topics, prints its
+:meth:`RunReport.status_line` every second and calls :func:`write_report`. Every ``on_*``
+takes ``now`` (s, the ROS clock the stamps are on).
 """
 import json
 import math
@@ -11,11 +12,13 @@ import statistics
 from dataclasses import dataclass
 from typing import Dict, List, Mapping, Optional, Sequence as SequenceType, Tuple
 
-from .activities import FALLING_DOWN, JUMPING
-from .follower import FollowerParams
-from .online import ClassificaConfig
-from .sequence_io import atomic_write_text
-from .speech.vocabulary import normalise_phrase
+from ..activities import FALLING_DOWN, JUMPING
+from ..classifica_config import ClassificaConfig
+from ..follower import FACING, FOLLOWING, STEP_ASIDE, FollowerParams
+from ..reaction import ASKING, WAITING_FOR_ANSWER, WARNING, IncidentJournal
+from ..sequence_io import atomic_write_text
+from ..speech.vocabulary import normalise_phrase
+from .home import HomeState
 
 FOLLOW_DISTANCE_TOLERANCE_M = 0.3  # around the follower's own follow_distance
 MIN_FOLLOW_DISTANCE_M = 1.2
@@ -24,7 +27,9 @@ MAX_QUESTION_LATENCY_S = 2.0
 MAX_REVERSE_SPEED = 0.01          # m/s of odometry noise allowed before a motion counts as reverse
 WARN_GRACE_S = 10.0               # s after the jump during which its warning still counts
 APPROACH_SPEED_MPS = 0.2          # a person closing in faster than this sets the distance, not the robot
-FOLLOW_MODES = ("following", "facing")
+FOLLOW_MODES = (FOLLOWING, FACING)
+# The reaction states of a dialogue under way: the run does not end in one.
+DIALOGUE_STATES = (WARNING, ASKING, WAITING_FOR_ANSWER)
 
 
 @dataclass
@@ -90,6 +95,17 @@ class RunReport:
         self.samples: List[StateSample] = []
         self.odometry: List[Tuple[float, float, float]] = []
         self.posteriors: List[Tuple[float, Tuple[float, ...]]] = []
+        self.home: Optional[HomeState] = None      # the newest home_sim/state
+        self.tracking: Optional[bool] = None       # the newest tracking_state: tracked?
+
+    @classmethod
+    def from_table(cls, question: str, table, window_s: float = ClassificaConfig.window_s,
+                   follow_distance: float = FollowerParams.follow_distance) -> "RunReport":
+        """A report checking the warnings and follow phrases of ``table`` (a ReactionTable)."""
+        return cls(question, warnings={label: r.text for label, r in table.reactions.items()
+                                       if r.action == "warn"},
+                   window_s=window_s, follow_phrases=sorted(table.phrases.get("follow", ())),
+                   follow_distance=follow_distance)
 
     # -- inputs -----------------------------------------------------------------------------
     def begin(self, now: float) -> None:
@@ -137,6 +153,18 @@ class RunReport:
     def on_state(self, sample: StateSample) -> None:
         self.samples.append(sample)
 
+    def on_home_state(self, state: HomeState, robot: Optional[Tuple[float, float, float]],
+                      now: float) -> None:
+        """A home_sim/state, with the robot's pose (x, y, yaw in the world frame) then."""
+        self.home = state
+        self.on_state(StateSample(now, state.tracked, state.torso[:2], robot, state.started,
+                                  state.finished))
+
+    def on_tracking(self, tracked: bool, now: float) -> None:
+        self.tracking = tracked
+        if tracked:
+            self.on_tracked(now)
+
     def on_odometry(self, linear: float, angular: float, now: float) -> None:
         self.odometry.append((now, float(linear), float(angular)))
 
@@ -157,7 +185,44 @@ class RunReport:
             self.classes = list(classes)
         return record
 
+    def on_decided(self, decision, classes: SequenceType[str], now: float) -> DecisionRecord:
+        """:meth:`on_decision` of a ``decision.Decision`` over the model's ``classes``."""
+        return self.on_decision(decision.label, decision.window_start, decision.window_end,
+                                classes, decision.early, decision.confidence, now)
+
     # -- derived ----------------------------------------------------------------------------
+    def scenario_over(self) -> bool:
+        """The scenario has played to its end and no dialogue is under way."""
+        reaction = self.reaction_states[-1][1] if self.reaction_states else None
+        return self.home is not None and self.home.finished and reaction not in DIALOGUE_STATES
+
+    def status_line(self, elapsed: float, robot: Optional[Tuple[float, float, float]]) -> str:
+        """One line of the run now: the robot's pose, the exploration, the person, tracking,
+        the last decision against the truth, the reaction state and the open alerts."""
+        pose = ("robot (unknown)" if robot is None else
+                f"robot ({robot[0]:+5.2f}, {robot[1]:+5.2f}, {math.degrees(robot[2]):+4.0f} deg)")
+        navigation = self.navigation_states[-1][1] if self.navigation_states else "-"
+        s = self.home
+        if s is None:
+            person = "home_sim not up yet"
+        else:
+            seen = "tracked" if s.tracked else ("in view" if s.in_view else "not in view")
+            where = (f" {s.person_depth:.1f} m {math.degrees(s.person_bearing):+3.0f} deg"
+                     if s.kinect is not None and s.in_view else "")
+            person = (f"scenario {s.scenario_time:5.1f}/{s.scenario_duration:.0f} s "
+                      f"truth '{s.ground_truth}' person {seen}{where}")
+        tracking = "-" if self.tracking is None else ("TRACKED" if self.tracking else "LOST")
+        if not self.decisions:
+            decision = "decision -"
+        else:
+            d = self.decisions[-1]
+            verdict = ("=" if d.label == d.truth else "!=") if d.comparable else "~"
+            decision = f"decision '{d.label}' {verdict} '{d.truth}'"
+        reaction = self.reaction_states[-1][1] if self.reaction_states else "-"
+        alerts = len({i for _, i, ack in self.alerts if not ack})
+        return (f"[demo] {elapsed:5.1f}s {pose} {navigation} | {person} | tracking {tracking} | "
+                f"{decision} | reaction {reaction} | alerts {alerts}")
+
     def truth_over(self, t0: float, t1: float) -> str:
         """The ground-truth label that covered most of [t0, t1] ("" if none is known)."""
         if not self.truth:
@@ -235,7 +300,7 @@ class RunReport:
                            and (previous[1] - d) / (s.time - previous[0]) > APPROACH_SPEED_MPS)
                 if not closing:
                     held.append(d)
-            elif mode == "step_aside":
+            elif mode == STEP_ASIDE:
                 aside.append(d)
             previous = (s.time, d)
         return keep, held, aside
@@ -284,7 +349,7 @@ class RunReport:
             "follow_distance_min_m": min(keep) if keep else None,
             "approach_samples": len(keep) - len(held),
             "step_aside_closest_m": min(aside) if aside else None,
-            "step_asides": sum(1 for _, m in self.follower_states if m == "step_aside"),
+            "step_asides": sum(1 for _, m in self.follower_states if m == STEP_ASIDE),
             "slowest_linear_mps": min((v for _, v, _ in self.odometry), default=None),
         }
         if onset is not None:
@@ -401,6 +466,51 @@ def checks(summary: Mapping, expect_alert: bool = True) -> List[Check]:
                      f"{summary.get('questions_before_fall', 0)} questions and "
                      f"{summary.get('alerts_before_fall', 0)} alerts before any fall"))
     return out
+
+
+class RunEnd:
+    """When the demo monitor stops: after ``duration`` s when that is > 0; else once the run
+    has been over (:meth:`RunReport.scenario_over`) for ``settle`` s, and at the latest after
+    ``max_duration`` s. Times are seconds since the monitor started."""
+
+    def __init__(self, duration: float = 0.0, max_duration: float = 300.0, settle: float = 3.0):
+        self.duration, self.max_duration, self.settle = duration, max_duration, settle
+        self._over_since: Optional[float] = None
+
+    def check(self, elapsed: float, over: bool) -> Optional[str]:
+        """None: go on; else why to stop now ("" when it is the normal end)."""
+        if self.duration > 0:
+            return "" if elapsed >= self.duration else None
+        if not over:
+            self._over_since = None
+        elif self._over_since is None:
+            self._over_since = elapsed
+        if self._over_since is not None and elapsed - self._over_since >= self.settle:
+            return ""
+        if elapsed >= self.max_duration:
+            return f"stopping after ~max_duration {self.max_duration:.0f} s"
+        return None
+
+
+def conclude(report: RunReport, journal_records: SequenceType[Mapping], journal_path: str,
+             expect_alert: bool = True) -> Dict:
+    """The run's summary with its journal and its failed checks (``problems``)."""
+    summary = report.summary(journal_records)
+    summary["journal"] = journal_path
+    summary["problems"] = judge(summary, expect_alert)
+    return summary
+
+
+def journal_records(path: str) -> Tuple[List[dict], List[str]]:
+    """The reaction node's journal at ``path``: (records, problems); none if it is missing."""
+    if not pathlib.Path(path).exists():
+        return [], []
+    return IncidentJournal(path).read()
+
+
+def expects_alert(replies: SequenceType[str]) -> bool:
+    """Whether the person's scripted replies call for an alert: any first reply but "no"."""
+    return normalise_phrase(str((list(replies) or [""])[0])) != "no"
 
 
 def judge(summary: Mapping, expect_alert: bool = True) -> List[str]:
@@ -596,5 +706,6 @@ def plot_map(path, report: RunReport, room=None, furniture: SequenceType = ()) -
     return path
 
 
-__all__ = ["DecisionRecord", "StateSample", "RunReport", "Check", "checks", "judge",
+__all__ = ["DecisionRecord", "StateSample", "RunReport", "Check", "checks", "RunEnd", "conclude",
+           "journal_records", "expects_alert", "judge",
            "format_summary", "summary_markdown", "write_report", "plot_timeline", "plot_map"]
