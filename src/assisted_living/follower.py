@@ -554,19 +554,22 @@ class GoalThrottle:
         self.update_period = update_period
         self.cleared()
 
+    @property
+    def active(self) -> bool:
+        """A goal was sent and not cancelled since."""
+        return self.last_goal is not None
+
     def due(self, goal: Pose2D, now: float) -> bool:
-        if not self.active or self.last_goal is None:
+        if not self.active:
             return True
         moved = math.hypot(goal.x - self.last_goal.x, goal.y - self.last_goal.y)
         return moved >= self.update_distance and now - self.last_time >= self.update_period
 
     def sent(self, goal: Pose2D, now: float) -> None:
-        self.active = True
         self.last_goal, self.last_time = goal, now
 
     def cleared(self) -> None:
         """The goal was cancelled (or none was sent yet)."""
-        self.active = False
         self.last_goal: Optional[Pose2D] = None
         self.last_time = 0.0
 
