@@ -57,6 +57,13 @@ def _median_of_few(values) -> float:
     return sum(values) / len(values)
 
 
+def _median(values: np.ndarray) -> float:
+    """np.median of a short 1-D array, bit for bit, at a fifth of its per-call cost."""
+    ordered = sorted(values.tolist())
+    middle = len(ordered) // 2
+    return ordered[middle] if len(ordered) % 2 else (ordered[middle - 1] + ordered[middle]) / 2
+
+
 class KinematicRiskCheck:
     """Streaming physical check of the risk classes; see the module docstring.
 
@@ -121,9 +128,11 @@ class KinematicRiskCheck:
         """``sensor_pose``: (R (3, 3), t (3,)) taking sensor-frame points to a fixed frame
         (z up, e.g. odom) at this frame, so that the robot's own motion (turning, driving)
         does not look like the person's; None: the sensor frame (a static sensor). A switch
-        between the two restarts the history."""
+        between the two, or a stamp earlier than the last, restarts the history."""
         positions = np.asarray(positions, dtype=float)
         valid = np.asarray(valid, dtype=bool)
+        if self._end > self._start and float(stamp) < self._rows[self._end - 1, 0]:
+            self.reset()  # time went back (a replayed bag): the history is of another time
         if (sensor_pose is not None) != self._in_fixed_frame:
             self.reset()
             self._in_fixed_frame = sensor_pose is not None
@@ -132,8 +141,8 @@ class KinematicRiskCheck:
             positions = positions @ np.asarray(rotation, dtype=float).T + np.asarray(translation, dtype=float)
         torso = positions[self._torso]
         if valid[self._torso] and np.isfinite(torso).all():
-            self._raw.append(torso)
-            filtered = [_median_of_few([p[axis] for p in self._raw]) for axis in range(3)]
+            self._raw.append(torso.tolist())
+            filtered = [_median_of_few(axis) for axis in zip(*self._raw)]
             feet = []
             for joint, raw in zip(self._feet, self._raw_feet):
                 if valid[joint] and np.isfinite(positions[joint]).all():
@@ -184,11 +193,14 @@ class KinematicRiskCheck:
 
     def _evaluate(self, now: float) -> frozenset:
         h = self._history
-        t, xy, z, feet = h[:, 0], h[:, 1:3], h[:, 3], h[:, 4:6]
+        t, z = h[:, 0], h[:, 3]
+        # the stamps are non-decreasing (push restarts on one going back), so every "the
+        # last d seconds" is a tail of the history, found by bisection
+        def since(seconds: float) -> int:
+            return int(np.searchsorted(t, now - seconds, side="left"))
         supported = {r for r in self.risk_classes if r not in self.SIGNATURES}
         # falling down: a fast drop, then staying down
-        recent = t >= now - self.fall_within_s
-        top = float(z[recent].max())
+        top = float(z[since(self.fall_within_s):].max())
         if top - z[-1] >= self.fall_drop_m:
             self._fall_from = top if self._fall_from is None else max(self._fall_from, top)
         if self._fall_from is not None and z[-1] > self._fall_from - self.fall_drop_m / 2:
@@ -196,29 +208,32 @@ class KinematicRiskCheck:
         if self._fall_from is not None or self._lying:
             supported.add(activities.FALLING_DOWN)
         # jumping: torso and both feet above their recent baselines on one frame
-        base = t >= now - self.baseline_s
-        last = t >= now - self.jump_within_s
-        torso_up = z[last] - np.median(z[base]) >= self.jump_rise_m
-        if torso_up.any():
-            with np.errstate(invalid="ignore"):
-                feet_base = np.nanmedian(feet[base], axis=0) if np.isfinite(feet[base]).any(axis=0).all() \
-                    else np.full(2, np.nan)
-                feet_up = (feet[last] - feet_base >= self.jump_feet_rise_m).all(axis=1)
-            up = np.flatnonzero(torso_up & feet_up)
-            # ... and the landing: the torso back within half the rise of the baseline after
-            # it (standing up from a chair raises the body, and inferred feet with it, but it
-            # stays up)
-            if len(up) and (z[last][up[0]:] - np.median(z[base]) < self.jump_rise_m / 2).any():
-                supported.add(activities.JUMPING)
+        if activities.JUMPING in self.risk_classes:
+            base, last = since(self.baseline_s), since(self.jump_within_s)
+            baseline = _median(z[base:])
+            torso_up = z[last:] - baseline >= self.jump_rise_m
+            if torso_up.any():
+                feet = h[:, 4:6]
+                with np.errstate(invalid="ignore"):
+                    feet_base = np.nanmedian(feet[base:], axis=0) \
+                        if np.isfinite(feet[base:]).any(axis=0).all() else np.full(2, np.nan)
+                    feet_up = (feet[last:] - feet_base >= self.jump_feet_rise_m).all(axis=1)
+                up = np.flatnonzero(torso_up & feet_up)
+                # ... and the landing: the torso back within half the rise of the baseline
+                # after it (standing up from a chair raises the body, and inferred feet with
+                # it, but it stays up)
+                if len(up) and (z[last:][up[0]:] - baseline < self.jump_rise_m / 2).any():
+                    supported.add(activities.JUMPING)
         # running: horizontal torso speed over speed_span_s
-        window = t >= now - self.run_within_s - self.speed_span_s
-        tw, pw = t[window], xy[window]
-        if len(tw) > 1 and tw[-1] - tw[0] >= self.speed_span_s:
-            ends = np.searchsorted(tw, tw + self.speed_span_s)
-            ok = ends < len(tw)
-            if ok.any():
-                span = tw[ends[ok]] - tw[ok]
-                speed = np.linalg.norm(pw[ends[ok]] - pw[ok], axis=1) / span
-                if float(speed.max()) >= self.run_speed_mps:
-                    supported.add(activities.RUNNING)
+        if activities.RUNNING in self.risk_classes:
+            start = since(self.run_within_s + self.speed_span_s)
+            tw, pw = t[start:], h[start:, 1:3]
+            if len(tw) > 1 and tw[-1] - tw[0] >= self.speed_span_s:
+                ends = np.searchsorted(tw, tw + self.speed_span_s)
+                ok = ends < len(tw)
+                if ok.any():
+                    span = tw[ends[ok]] - tw[ok]
+                    speed = np.linalg.norm(pw[ends[ok]] - pw[ok], axis=1) / span
+                    if float(speed.max()) >= self.run_speed_mps:
+                        supported.add(activities.RUNNING)
         return frozenset(r for r in supported if r in self.risk_classes)

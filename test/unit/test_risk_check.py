@@ -201,3 +201,17 @@ def test_switching_frames_restarts_the_history():
             pose = (np.eye(3), np.zeros(3)) if switch is not None and k >= switch else None
             out.append(check.push(pos, valid, t, sensor_pose=pose))
         assert any(FALLING_DOWN in s for s in out) == expected
+
+
+def test_a_stamp_going_back_restarts_the_history():
+    """A replayed bag: after a fall, time jumps back to before it; the new, standing
+    stream must not inherit the fall (nor the old baseline)."""
+    z_fall = np.concatenate([np.full(60, 0.1), np.linspace(0.1, -0.75, 30), np.full(60, -0.75)])
+    xyz = np.column_stack([np.full(len(z_fall), 2.5), np.zeros(len(z_fall)), z_fall])
+    check = KinematicRiskCheck(OPENNI15)
+    assert FALLING_DOWN in run(check, xyz)[-1]
+    # the same check, stamps from 0 again: standing, slightly higher than the lying torso
+    after = run(check, standing(1.0, z=0.1))
+    assert all(s == frozenset() for s in after)
+    fresh = run(KinematicRiskCheck(OPENNI15), standing(1.0, z=0.1))
+    assert after == fresh
