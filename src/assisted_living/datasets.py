@@ -16,9 +16,11 @@ right (smaller project y):
 
 * UTKinect (Kinect SDK v1 skeleton space, metres; anatomical names): x to the sensor's
   left, y up, z depth. ``(x, y, z)_project = (z, x, y)_sdk``.
-* MSR-Action3D real-world (metres): x to the sensor's left, y up, z depth, so
-  ``(z, x, y)`` too; the joint order of the public loaders names the sides mirrored
-  (their "right" arm is the one every subject waves), so the names are swapped.
+* MSR-Action3D real-world (Kinect skeleton space, metres, origin at the sensor): x to the
+  sensor's left, y up (as the sensor is tilted), z depth, so ``(z, x, y)`` too; the joint
+  order of the public loaders names the sides mirrored (their "right" arm is the one every
+  subject waves), so the names are swapped. Its hip joints sit at the waist (see
+  :func:`read_msr_file`), so its thigh is longer than the other datasets'.
 * MSR-Action3D screen version: ``u v depth`` in a 320x240 depth image, depth in units of
   4 mm. It is back-projected with the pinhole model of :data:`MSR_SCREEN_INTRINSICS`
   (fitted to the real-world release, which was made from the same files), then converted
@@ -448,8 +450,15 @@ MSR_ACTION_SETS = {
 """The three action sets of Li et al. (2010), by action number."""
 MSR_SCREEN_INTRINSICS = {"focal_px": 285.63, "cx": 160.0, "cy": 120.0, "depth_units_per_m": 250.0}
 """Pinhole model of the screen release (320x240): u = cx + f x/z, v = cy - f y/z,
-depth = 250 z. Fitted by least squares to the real-world release (residual <= 0.5 px,
-the rounding of the integer pixels)."""
+depth = 250 z. Fitted by least squares to the real-world release; the focal length is the
+Kinect SDK's nominal one for a 320x240 depth image (571.26 / 2 px, its skeleton-to-depth-image
+transform), so the screen release is the SDK's projection of the real-world skeletons.
+Residuals over the 566 files with the same frame count in both releases, overflow markers
+(below) aside: median 0.40 px, largest 0.71 px (integer pixels), depth within 0.63 units."""
+MSR_SCREEN_LIMIT_PX = 1.0e6
+"""A screen coordinate beyond this is the release's overflow marker, not a pixel: a joint
+above the image's top edge (v < 0) is stored as 2.1474800e+009 (2^31 - 1). 85 joints in 20
+files, all raised hands and wrists; the real-world release has them (y 0.85-1.08 m)."""
 # File joint order (README "as used by public loaders") -> our KINECT20 names. The
 # loaders' R/L names are mirrored: the arm the subjects were told to use (their right)
 # is the file's "L" arm in every high-arm-wave, hammer and high-throw sequence. The
@@ -464,10 +473,30 @@ _MSR_ORDER = np.array([_MSR_FILE_JOINTS.index(n) for n in KINECT20.joint_names],
 def read_msr_file(path, version: str = "real_world") -> Tuple[np.ndarray, np.ndarray]:
     """One MSR-Action3D file: positions (T, 20, 3) in project metres and valid (T, 20).
 
-    Real-world: ``x y z c`` in metres, x to the sensor's LEFT, y up, z depth, giving
-    ``(z, x, y)``. Screen: ``u v depth c`` back-projected with MSR_SCREEN_INTRINSICS.
-    The fourth column is not a tracking confidence (it is 0 for the neck, spine and hip
-    centre in ~98% of frames), so it is ignored. A frame whose 20 joints are all zero
+    Real-world: ``x y z c`` in the Kinect skeleton space (metres, origin at the sensor,
+    x to the sensor's LEFT, y up, z depth), giving ``(z, x, y)``. Screen: ``u v depth c``
+    back-projected with MSR_SCREEN_INTRINSICS; a joint whose u or v is the overflow marker
+    (beyond MSR_SCREEN_LIMIT_PX, a raised hand above the image) is invalid there.
+
+    Checked against anatomy (``python3 -m assisted_living.datasets``, docs/dataset-format.md):
+    the scale is right and the same in every direction (a forearm measures 0.29 m whether
+    it lies across the image or along the depth axis, within 2%); shin 0.43 m, upper arm
+    0.275 m, shoulder width 0.36 m and standing height (head above the ankle) 1.58 m are
+    those of adults. The thigh, 0.54 m, is long because this tracker (2010, before the
+    Kinect SDK) puts the hip joints at the waist's outer contour: at the hip centre's height
+    (UTKinect's SDK hips: 0.07 m below it) and 0.35 m apart, the body's hip breadth (the SDK's
+    and NiTE's hips are 0.15-0.20 m apart, the hip joint centres). The joint order is
+    right: a swapped hip and knee or a mislabelled joint would break the shin or the
+    trunk, which are anatomical. In depth, the spine and hip centre lie 0.10 m behind the
+    shoulders' and hips' mean and the neck 0.08 m before it (UTKinect: within 0.03 m), in
+    both releases: the torso joint of the 15-joint mapping is 0.10 m deeper in the body.
+
+    The fourth column is a tracking confidence for the 15 joints the tracker measures
+    (mean 0.54-0.99, lowest for the hips and hands; 0.13-0.33 where the legs are lost) and 0 for
+    the five it derives (neck, spine, hip centre, feet); it is not used. Deep bends do lose
+    the legs: in 18% of the frames of ``bend`` and ``pick up & throw`` even the lower ankle
+    is more than 0.15 m from where it stood, and the torso drops by up to 1.25 m; these are
+    the tracker's output and are kept. A frame whose 20 joints are all zero
     (``a13_s09_e02``) is invalid. The row count must be a multiple of 20.
     """
     n_joints = KINECT20.n_joints
@@ -477,6 +506,7 @@ def read_msr_file(path, version: str = "real_world") -> Tuple[np.ndarray, np.nda
         x, y, z = data[..., 0], data[..., 1], data[..., 2]
     elif version == "screen":
         k = MSR_SCREEN_INTRINSICS
+        overflow = np.any(np.abs(data[..., :2]) > MSR_SCREEN_LIMIT_PX, axis=-1)
         z = data[..., 2] / k["depth_units_per_m"]
         x = (data[..., 0] - k["cx"]) * z / k["focal_px"]
         y = (k["cy"] - data[..., 1]) * z / k["focal_px"]
@@ -484,6 +514,8 @@ def read_msr_file(path, version: str = "real_world") -> Tuple[np.ndarray, np.nda
         raise ValueError(f"version must be 'real_world' or 'screen', not {version!r}")
     positions = np.stack([z, x, y], axis=-1)
     valid = np.repeat(~blank[:, None], n_joints, axis=1) & (z > 0)
+    if version == "screen":
+        valid &= ~overflow
     positions = np.where(valid[..., None], positions, 0.0)
     return positions, valid
 
@@ -639,6 +671,107 @@ def estimate_florence_rate(data_dir=None) -> Dict[str, object]:
 
 
 # --------------------------------------------------------------------------------------
+# Body measures: every loader's units, axes and joint order checked against anatomy
+
+BEND_ACTIVITIES = {"cad60": (), "utkinect": ("pickUp",), "msr_action3d": ("bend", "pick up & throw"),
+                   "florence3d": ("bow",), "project": ()}
+"""Each dataset's actions that lower the trunk, for the torso drop of :func:`body_measures`."""
+BODY_MEASURES = ("thigh", "shin", "upper_arm", "shoulder_width", "hip_width", "trunk",
+                 "standing_height", "bend_torso_drop", "bend_feet_off_floor")
+FEET_OFF_FLOOR_M = 0.15
+"""When even the lower foot is further than this from its height at the start of a bend,
+the tracker has lost the legs: a bending person stands on that foot."""
+
+
+def _knee_angle_deg(pos: np.ndarray, side: str) -> np.ndarray:
+    idx = OPENNI15.index
+    thigh = pos[:, idx(side + "hip")] - pos[:, idx(side + "knee")]
+    shin = pos[:, idx(side + "foot")] - pos[:, idx(side + "knee")]
+    cosine = (thigh * shin).sum(-1) / (np.linalg.norm(thigh, axis=-1) * np.linalg.norm(shin, axis=-1))
+    return np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0)))
+
+
+def body_measures(sequences: Iterable[Sequence],
+                  bend_activities: Iterable[str] = ()) -> Dict[str, float]:
+    """Median body measures in metres (:data:`BODY_MEASURES`) over the frames of
+    ``sequences`` whose 15 joints are all valid; 20-joint data is measured in its 15-joint
+    mapping (:func:`to_joints`, so "foot" is the SDK's ankle).
+
+    * ``thigh`` hip-knee, ``shin`` knee-foot, ``upper_arm`` shoulder-elbow: the mean of the
+      left and right medians; ``shoulder_width``, ``hip_width``: left to right joint;
+    * ``trunk``: neck to the midpoint of the hips;
+    * ``standing_height``: the head above the lower foot in standing frames (hip midpoint
+      to shoulder midpoint within 15 degrees of vertical, both knees straighter than 160
+      degrees); NaN without such frames;
+    * ``bend_torso_drop``: over the sequences of ``bend_activities``, the largest fall of
+      the torso below its median height in the sequence's first 5 valid frames (the
+      deepest bend); ``bend_feet_off_floor``: the fraction of those sequences' frames in
+      which even the lower foot is more than :data:`FEET_OFF_FLOOR_M` from its height at
+      the start, which a body standing on its feet cannot do. Both NaN without bends.
+    """
+    idx = OPENNI15.index
+    frames, drops, off_floor = [], [], []
+    bends = set(bend_activities)
+    for seq in sequences:
+        seq = to_joints(seq, 15)
+        pos = seq.positions[seq.valid.all(axis=1)]
+        frames.append(pos)
+        if seq.activity in bends and len(pos) >= 5:
+            torso = pos[:, idx("torso"), 2]
+            feet = np.minimum(pos[:, idx("left_foot"), 2], pos[:, idx("right_foot"), 2])
+            drops.append(float(np.median(torso[:5]) - torso.min()))
+            off_floor.append(np.abs(feet - np.median(feet[:5])) > FEET_OFF_FLOOR_M)
+    pos = np.concatenate(frames)
+    if not len(pos):
+        raise ValueError("no frame with all 15 joints valid")
+
+    def length(a, b):
+        return float(np.median(np.linalg.norm(pos[:, idx(a)] - pos[:, idx(b)], axis=-1)))
+
+    def both_sides(a, b):
+        return (length("left_" + a, "left_" + b) + length("right_" + a, "right_" + b)) / 2
+
+    hips = (pos[:, idx("left_hip")] + pos[:, idx("right_hip")]) / 2
+    trunk = (pos[:, idx("left_shoulder")] + pos[:, idx("right_shoulder")]) / 2 - hips
+    standing = ((trunk[:, 2] > np.cos(np.radians(15.0)) * np.linalg.norm(trunk, axis=-1))
+                & (_knee_angle_deg(pos, "left_") > 160.0) & (_knee_angle_deg(pos, "right_") > 160.0))
+    height = pos[standing, idx("head"), 2] - np.minimum(pos[standing, idx("left_foot"), 2],
+                                                        pos[standing, idx("right_foot"), 2])
+    return {
+        "thigh": both_sides("hip", "knee"), "shin": both_sides("knee", "foot"),
+        "upper_arm": both_sides("shoulder", "elbow"),
+        "shoulder_width": length("left_shoulder", "right_shoulder"),
+        "hip_width": length("left_hip", "right_hip"),
+        "trunk": float(np.median(np.linalg.norm(pos[:, idx("neck")] - hips, axis=-1))),
+        "standing_height": float(np.median(height)) if len(height) else float("nan"),
+        "bend_torso_drop": max(drops) if drops else float("nan"),
+        "bend_feet_off_floor": float(np.concatenate(off_floor).mean()) if off_floor else float("nan"),
+    }
+
+
+BODY_MEASURE_SOURCES = (("cad60", {}), ("utkinect", {}), ("msr_action3d", {}),
+                        ("msr_action3d", {"version": "screen"}), ("florence3d", {}))
+"""The loaders (and options) of :func:`body_measure_table`."""
+
+
+def body_measure_table(data_dir=None) -> str:
+    """:func:`body_measures` of every public dataset found, as a Markdown table (a dataset
+    that is absent is listed as such). ``python3 -m assisted_living.datasets`` prints it."""
+    lines = ["| dataset | " + " | ".join(BODY_MEASURES) + " |",
+             "|---|" + "---|" * len(BODY_MEASURES)]
+    for name, options in BODY_MEASURE_SOURCES:
+        label = name + "".join(f" {v}" for v in options.values())
+        try:
+            seqs = load_dataset(name, data_dir, **options)
+        except FileNotFoundError:
+            lines.append(f"| {label} | " + " | ".join(["absent"] * len(BODY_MEASURES)) + " |")
+            continue
+        measures = body_measures(seqs, BEND_ACTIVITIES[name])
+        lines.append(f"| {label} | " + " | ".join(f"{measures[k]:.3f}" for k in BODY_MEASURES) + " |")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------------------
 # The project's own format and the dispatcher
 
 def load_project(data_dir, joints: Optional[int] = None) -> List[Sequence]:
@@ -690,3 +823,7 @@ def load_dataset(name: str, data_dir=None, joints: Optional[int] = None, **optio
     if name == "project":
         return load_project(data_dir, joints=joints, **options)
     raise ValueError(f"unknown dataset {name!r}; known: {', '.join(DATASETS)}")
+
+
+if __name__ == "__main__":
+    print(body_measure_table())

@@ -196,6 +196,34 @@ def test_msr_file_list_and_all_zero_file():
     assert as1[0].joint_model == "openni15"
 
 
+def test_msr_screen_overflow_joints_are_invalid():
+    """The screen release stores a hand raised above the image as v = 2.1474800e+009; such a
+    joint is invalid, and every valid screen joint back-projects onto the real-world one."""
+    folder = require_dataset("msr_action3d")
+    for name in ("a06_s03_e02", "a18_s04_e01"):   # high throw, tennis serve: hands above the image
+        real, real_valid = datasets.read_msr_file(
+            folder / "real_world_skeleton3D" / f"{name}_skeleton3D.txt")
+        screen, screen_valid = datasets.read_msr_file(
+            folder / "screen_skeleton_20joints" / f"{name}_skeleton.txt", version="screen")
+        raw = np.loadtxt(folder / "screen_skeleton_20joints" / f"{name}_skeleton.txt").reshape(-1, 20, 4)
+        overflow = (raw[:, datasets._MSR_ORDER, 1] > datasets.MSR_SCREEN_LIMIT_PX)
+        assert overflow.any() and not screen_valid[overflow].any()
+        assert real_valid[overflow].all()
+        both = screen_valid & real_valid
+        assert np.abs(screen[both] - real[both]).max() < 0.02
+
+
+def test_msr_screen_synthetic_overflow(tmp_path):
+    path = tmp_path / "a01_s01_e01_skeleton.txt"
+    rows = ["160 120 500 1"] * 20
+    rows[11] = "150 2.1474800e+009 500 1"        # the file's 12th row, the loaders' "R hand"
+    path.write_text("\n".join(rows) + "\n")
+    positions, valid = datasets.read_msr_file(path, version="screen")
+    assert valid.sum() == 19 and not valid[0, KINECT20.index("left_hand")]
+    assert np.all(positions[~valid] == 0)
+    np.testing.assert_allclose(positions[0, KINECT20.index("head")], [2.0, 0.0, 0.0])
+
+
 def test_msr_truncated_file(tmp_path):
     path = tmp_path / "a01_s01_e01_skeleton3D.txt"
     path.write_text("\n".join(["0.1 0.2 2.0 1"] * 25) + "\n")
@@ -304,27 +332,130 @@ def test_florence3d_corrupt_file(tmp_path):
         datasets.load_florence3d(tmp_path)
 
 
-@pytest.mark.parametrize("name, options", [("cad60", {}), ("utkinect", {"joints": 15}),
-                                           ("florence3d", {}),
-                                           ("msr_action3d", {"joints": 15, "action_set": "AS1"})])
+# ---------------------------------------------------------------- body measures, every loader
+#
+# Anatomical ranges of datasets.body_measures (metres). Segment lengths as fractions of
+# stature H: Drillis, Contini & Bluestein (1964), as tabulated in Winter, "Biomechanics and
+# Motor Control of Human Movement" (4th ed., 2009), fig. 4.1: thigh (hip to knee) 0.245 H,
+# leg (knee to ankle) 0.246 H, upper arm 0.186 H, shoulder width (biacromial) 0.259 H, hip
+# width (body breadth at the hips) 0.191 H; heights of the shoulder 0.818 H, the hip
+# (greater trochanter) 0.530 H, the chin 0.870 H, the ankle 0.039 H. Adults: H 1.50-1.95 m
+# (small women to tall men). Each range is the fraction times that stature band, widened by
+# TOLERANCE_M for where a tracker puts a joint centre inside the body.
+TOLERANCE_M = 0.03
+ADULT_STATURE_M = (1.50, 1.95)
+
+
+def _band(fraction, stature, offset=0.0):
+    return (fraction * stature[0] + offset - TOLERANCE_M, fraction * stature[1] + offset + TOLERANCE_M)
+
+
+def _ranges(stature):
+    return {
+        "thigh": _band(0.245, stature),
+        "shin": _band(0.246, stature),                 # the project's 15-joint "foot" is the ankle
+        "upper_arm": _band(0.186, stature),
+        # trackers' shoulders are the glenohumeral joint centres, inside the acromia the
+        # biacromial breadth is measured on: 0.04 m each side is this file's estimate (the
+        # humeral head's radius, 0.02-0.025 m, plus the acromion's overhang), not a table's
+        "shoulder_width": _band(0.259, stature, offset=-0.08),
+        # the hip joint centres lie 14% of the inter-ASIS distance medial of each anterior
+        # superior iliac spine (Bell, Brand & Pedersen 1989, Human Movement Science 8:3-16),
+        # so 0.72 x that distance apart; adult inter-ASIS distances taken as 0.20-0.28 m
+        "hip_width": (0.72 * 0.20 - TOLERANCE_M, 0.72 * 0.28 + TOLERANCE_M),
+        "trunk": _band(0.818 - 0.530, stature),        # neck (shoulder height) to the hips
+        # head joint at the middle of the head (chin 0.870 H, vertex 1.0 H) above the ankle
+        "standing_height": _band((0.870 + 1.0) / 2 - 0.039, stature),
+    }
+
+
+BODY_RANGES = {name: _ranges(ADULT_STATURE_M) for name in datasets.DATASETS}
+# CAD-60: NiTE's skeleton there is not the subjects' size. Its bones are rigid (a bone's
+# length varies by a median 0.24 mm within a recording; Florence 6 mm, UTKinect 19 mm) and
+# differ by 2-10% between the four subjects, two men and two women (Sung et al. 2012): a fixed
+# body, which measures like a person of 1.35-1.60 m (standing height 1.31 m, hip to foot
+# 0.70 m standing still). docs/dataset-format.md.
+BODY_RANGES["cad60"] = _ranges((1.35, 1.60))
+# MSR-Action3D: its tracker (2010, before the Kinect SDK) puts the hip joints at the waist's
+# outer contour, not at the hip joint centres: the hips sit at the hip centre's height (the
+# SDK's in UTKinect 0.074 m below it) and 0.35 m apart, the body's hip breadth (0.191 H), while
+# its shin (0.43 m), arms and shoulders are as anatomical as the others'. The thigh is
+# therefore measured from up to 0.10 m above the hip joint centre (which lies about 0.07 m
+# below the iliac spines, 30% of the inter-ASIS distance, Bell et al. 1989).
+BODY_RANGES["msr_action3d"]["thigh"] = _band(0.245, ADULT_STATURE_M, offset=0.10)
+BODY_RANGES["msr_action3d"]["hip_width"] = _band(0.191, ADULT_STATURE_M)
+
+
+def _out_of_range(name, measures):
+    """The measures of dataset ``name`` outside BODY_RANGES, as readable strings."""
+    return [f"{key} {measures[key]:.3f} not in [{lo:.3f}, {hi:.3f}]"
+            for key, (lo, hi) in BODY_RANGES[name].items()
+            if not lo <= measures[key] <= hi]  # NaN (no standing frame) is out of range too
+
+
+@pytest.mark.parametrize("name, options", [
+    ("cad60", {}), ("utkinect", {}), ("msr_action3d", {"version": "real_world"}),
+    ("msr_action3d", {"version": "screen"}), ("florence3d", {}), ("project", {})])
 def test_bone_lengths_are_human(name, options):
-    """Every loader's skeleton has adult proportions (median over its frames): a wrong
-    unit, axis or joint order shows here first. Ranges wide enough for every tracker's
-    joint placement (NiTE, Kinect SDK) and for children-free adult populations."""
-    require_dataset(name)
+    """Every loader's skeleton has human proportions (medians over all its frames): a wrong
+    unit, axis or joint order shows here first (see test_body_ranges_catch_loader_defects)."""
+    if name == "project":
+        folder = datasets.data_root() / "project"
+        if not folder.is_dir():
+            pytest.skip(f"no real recordings in the project format at {folder} to measure "
+                        "(the synthesiser's files have the body sizes it was given, not data)")
+    else:
+        require_dataset(name)
     seqs = datasets.load_dataset(name, **options)
-    pos = np.concatenate([s.positions for s in seqs])
-    valid = np.concatenate([s.valid for s in seqs]).all(axis=1)
-    pos = pos[valid]
+    measures = datasets.body_measures(seqs, datasets.BEND_ACTIVITIES[name])
+    assert _out_of_range(name, measures) == [], measures
 
-    def bone(a, b):
-        return float(np.median(np.linalg.norm(pos[:, OPENNI15.index(a)] - pos[:, OPENNI15.index(b)], axis=-1)))
 
-    thigh = (bone("left_hip", "left_knee") + bone("right_hip", "right_knee")) / 2
-    shin = (bone("left_knee", "left_foot") + bone("right_knee", "right_foot")) / 2
-    shoulders = bone("left_shoulder", "right_shoulder")
-    upper_arm = (bone("left_shoulder", "left_elbow") + bone("right_shoulder", "right_elbow")) / 2
-    assert 0.30 <= thigh <= 0.55, thigh
-    assert 0.30 <= shin <= 0.50, shin
-    assert 0.25 <= shoulders <= 0.45, shoulders
-    assert 0.20 <= upper_arm <= 0.38, upper_arm
+def test_body_measure_table_lists_absent_datasets(tmp_path):
+    table = datasets.body_measure_table(tmp_path).splitlines()
+    assert table[0].split(" | ")[1:3] == ["thigh", "shin"]
+    assert len(table) == 2 + len(datasets.BODY_MEASURE_SOURCES)
+    assert all(row.count("absent") == len(datasets.BODY_MEASURES) for row in table[2:])
+
+
+def _altered(seqs, change):
+    from assisted_living.sequence_io import Sequence
+    return [Sequence.from_sensor_positions(change(s.positions.copy()), valid=s.valid, times=s.times,
+                                           subject=s.subject, activity=s.activity,
+                                           joint_model=s.joint_model) for s in seqs]
+
+
+def test_body_ranges_catch_loader_defects():
+    """The ranges fail on the defects they are there for: millimetres left as metres, a
+    swapped up axis, hips and knees swapped, the skeleton read at a 10% wrong scale."""
+    folder = require_dataset("utkinect")
+    seqs = datasets.load_utkinect(folder, recordings=["s01_e01", "s05_e02", "s09_e01"])
+    assert _out_of_range("utkinect", datasets.body_measures(seqs)) == []
+    hip = [KINECT20.index("left_hip"), KINECT20.index("right_hip")]
+    knee = [KINECT20.index("left_knee"), KINECT20.index("right_knee")]
+
+    def swap_hips_knees(p):
+        p[:, hip + knee] = p[:, knee + hip]
+        return p
+
+    defects = {"millimetres": lambda p: p * 1000.0, "y up": lambda p: p[..., [0, 2, 1]],
+               "hips and knees": swap_hips_knees, "scale 0.9": lambda p: p * 0.9}
+    for what, change in defects.items():
+        assert _out_of_range("utkinect", datasets.body_measures(_altered(seqs, change))), what
+
+
+def test_msr_hips_are_at_the_waist_and_versions_agree():
+    """The reason for MSR-Action3D's long thigh: its hip joints are at the hip centre's
+    height and at the body's hip breadth (UTKinect's SDK hips: 0.07 m lower, 0.15 m apart),
+    while its shin is anatomical; and the screen release measures as the real-world one."""
+    folder = require_dataset("msr_action3d")
+    real = datasets.load_msr_action3d(folder, subjects=[1, 2, 3])
+    pos = np.concatenate([s.positions[s.valid.all(axis=1)] for s in real])
+    hips = (pos[:, KINECT20.index("left_hip")] + pos[:, KINECT20.index("right_hip")]) / 2
+    assert abs(np.median(pos[:, KINECT20.index("hip_center"), 2] - hips[:, 2])) < 0.03
+    assert 0.26 < np.median(np.linalg.norm(pos[:, KINECT20.index("left_hip")]
+                                           - pos[:, KINECT20.index("right_hip")], axis=1)) < 0.40
+    screen = datasets.load_msr_action3d(folder, subjects=[1, 2, 3], version="screen")
+    a, b = datasets.body_measures(real), datasets.body_measures(screen)
+    for key in ("thigh", "shin", "upper_arm", "shoulder_width", "hip_width", "trunk"):
+        assert abs(a[key] - b[key]) < 0.01, (key, a[key], b[key])
