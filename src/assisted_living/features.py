@@ -73,17 +73,26 @@ positions divided by the frame's mean bone length (3J, scale-free posture), and 
 temporal groups 2, 3, 4 and 6 again over a longer window ``long_window`` (default 4 t_w:
 motion direction over ~1 s, which separates e.g. sitting down from standing up):
 254 + 80 = 334 values for 15 joints, 385 + 106 = 491 for 20.
+
+Feature set ``"roman2015"``: the companion paper's own 51 features (thesis appendix A,
+section IV: eq. 5-7, the distances, the six angles, their derivatives over s = ``window``
+frames and their accumulation since ``reset()``), for either joint model; computed in
+``assisted_living.spatiotemporal_features``, whose docstring lists the columns. Its
+parameters: ``log_energy_frame`` ("sensor", the paper's, or "torso") and
+``accumulation_half_life`` (None, the paper's unbounded sum, or a half-life in frames).
 """
 from typing import Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
+from . import spatiotemporal_features as spatiotemporal
 from .params import check_number
 from .skeleton import JointModel, get_joint_model
+from .spatiotemporal_features import LOG_ENERGY_FRAMES
 
 FEATURE_VERSION = "2"  # 2: the extended set gained the long-window temporal groups
 """Bump when any feature's computation changes: models made with another version are refused."""
-FEATURE_SETS = ("thesis", "extended")
+FEATURE_SETS = ("thesis", "extended", "roman2015")
 UNDEFINED_ANGLE = np.pi / 2
 UPPER_BODY_JOINTS = ("head", "left_shoulder", "right_shoulder", "left_elbow", "right_elbow",
                      "left_hand", "right_hand")
@@ -125,8 +134,11 @@ class _Layout:
         self.angles = model.angle_indices()
         self.bones = model.bone_indices()
         self.upper = np.array([model.index(j) for j in UPPER_BODY_JOINTS])
+        self.spatiotemporal = spatiotemporal.SpatioTemporalLayout(model)
 
     def names(self) -> List[str]:
+        if self.feature_set == "roman2015":
+            return self.spatiotemporal.names()
         jn = self.model.joint_names
         names = [f"logcov:{jn[a]}:{jn[b]}" for a, b in zip(*self.triu)]
         names += [f"speed_torso:{jn[j]}" for j in self.torso_speed_joints]
@@ -146,8 +158,10 @@ class _Layout:
 
 class _Params:
     def _init_params(self, joint_model, window, rate_hz, feature_set, eig_floor, min_bone,
-                     long_window):
+                     long_window, log_energy_frame, accumulation_half_life):
         self.joint_model = joint_model
+        self.log_energy_frame = log_energy_frame
+        self.accumulation_half_life = accumulation_half_life
         self.window = window
         self.long_window = long_window
         self.rate_hz = rate_hz
@@ -169,6 +183,13 @@ class _Params:
                 raise ValueError(f"long_window must be an integer >= 1 frames or None, "
                                  f"got {self.long_window!r}")
             self.long_window = int(self.long_window)
+        if self.log_energy_frame not in LOG_ENERGY_FRAMES:
+            raise ValueError(f"log_energy_frame must be one of {LOG_ENERGY_FRAMES}, "
+                             f"got {self.log_energy_frame!r}")
+        if self.accumulation_half_life is not None:
+            check_number("accumulation_half_life", self.accumulation_half_life, minimum=0,
+                         strict=True)
+            self.accumulation_half_life = float(self.accumulation_half_life)
 
     @property
     def long_window_frames(self) -> int:
@@ -182,12 +203,17 @@ class _Params:
         return [self.window]
 
     @property
+    def _accumulation_decay(self) -> float:
+        return spatiotemporal.accumulation_decay(self.accumulation_half_life)
+
+    @property
     def model(self) -> JointModel:
         return self._layout.model
 
     @property
     def n_features(self) -> int:
-        """Number of columns: 206 (thesis, 15 joints), 322 (thesis, 20 joints)."""
+        """Number of columns: 206 (thesis, 15 joints), 322 (thesis, 20 joints), 51
+        (roman2015, either)."""
         return len(self._layout.names())
 
     def feature_names(self) -> List[str]:
@@ -211,7 +237,8 @@ class _Params:
         return {"joint_model": self.model.name, "window": self.window,
                 "rate_hz": float(self.rate_hz), "feature_set": self.feature_set,
                 "eig_floor": float(self.eig_floor), "min_bone": float(self.min_bone),
-                "long_window": self.long_window}
+                "long_window": self.long_window, "log_energy_frame": self.log_energy_frame,
+                "accumulation_half_life": self.accumulation_half_life}
 
 
 # ---------------------------------------------------------------------------------------
@@ -356,14 +383,17 @@ class FeatureExtractor(_Params):
 
     Parameters: ``joint_model`` ("openni15", "kinect20" or a JointModel), ``window`` (t_w,
     frames; thesis: 10, and 1 on UTKinect), ``rate_hz`` (nominal frame rate, used when no
-    time stamps are given), ``feature_set`` ("thesis" or "extended"), ``eig_floor`` (m^2),
-    ``min_bone`` (m), ``long_window`` (frames, extended set only; None = 4 * window).
+    time stamps are given), ``feature_set`` ("thesis", "extended" or "roman2015"),
+    ``eig_floor`` (m^2), ``min_bone`` (m), ``long_window`` (frames, extended set only;
+    None = 4 * window), ``log_energy_frame`` and ``accumulation_half_life`` (roman2015 only;
+    see ``spatiotemporal_features``).
     """
 
     def __init__(self, joint_model="openni15", window=10, rate_hz=30.0, feature_set="thesis",
-                 eig_floor=1e-6, min_bone=1e-3, long_window=None):
+                 eig_floor=1e-6, min_bone=1e-3, long_window=None, log_energy_frame="sensor",
+                 accumulation_half_life=None):
         self._init_params(joint_model, window, rate_hz, feature_set, eig_floor, min_bone,
-                          long_window)
+                          long_window, log_energy_frame, accumulation_half_life)
 
     def transform(self, positions, valid, times=None) -> np.ndarray:
         """Features of one sequence.
@@ -390,6 +420,14 @@ class FeatureExtractor(_Params):
             lag = (t_index - ref).astype(float)
             dt = _window_dt(lag, times, t_index, ref, self.rate_hz)
             refs.append((rel[ref], sensor[ref], angles[ref], np.where(lag > 0, dt, 0.0)))
+        if layout.feature_set == "roman2015":
+            rel_ref, sensor_ref, _angles_ref, dt = refs[0]
+            base = spatiotemporal.base_features(rel, sensor, angles, sensor[prev], rel_ref,
+                                                sensor_ref, dt, layout.spatiotemporal,
+                                                self.log_energy_frame)
+            ref = np.maximum(t_index - self.window, 0)
+            accumulated = spatiotemporal.accumulate(base, self._accumulation_decay)
+            return spatiotemporal.assemble(base, base[ref], dt, accumulated)
         return _assemble(rel, sensor, angles, sensor[prev], refs, layout, self.eig_floor)
 
     def transform_sequence(self, sequence, use_times: bool = True) -> np.ndarray:
@@ -422,20 +460,25 @@ class StreamingFeatureExtractor(_Params):
     """Frame-by-frame features for the online node, bit-identical to ``FeatureExtractor``.
 
     ``push(positions (J, 3), valid (J,), timestamp=None) -> (n_features,)`` for each frame
-    in order; ``reset()`` before a new person or after a gap. Time stamps are either given
-    on every push since the last reset or on none (nominal ``rate_hz``); mixing raises.
-    Keeps only the last ``window`` frames (``long_window`` in the extended set).
+    in order; ``reset()`` before a new person or after a gap (it also restarts the
+    roman2015 accumulation). Time stamps are either given on every push since the last
+    reset or on none (nominal ``rate_hz``); mixing raises. Keeps only the last ``window``
+    frames (``long_window`` in the extended set).
     """
 
     def __init__(self, joint_model="openni15", window=10, rate_hz=30.0, feature_set="thesis",
-                 eig_floor=1e-6, min_bone=1e-3, long_window=None):
+                 eig_floor=1e-6, min_bone=1e-3, long_window=None, log_energy_frame="sensor",
+                 accumulation_half_life=None):
         self._init_params(joint_model, window, rate_hz, feature_set, eig_floor, min_bone,
-                          long_window)
+                          long_window, log_energy_frame, accumulation_half_life)
         self.reset()
 
     def reset(self) -> None:
         n = self._layout.n_joints
-        self._history: List[Tuple[np.ndarray, np.ndarray, np.ndarray, Optional[float]]] = []
+        # (rel, sensor, angles, timestamp, roman2015 base features or None) per frame
+        self._history: List[Tuple[np.ndarray, np.ndarray, np.ndarray, Optional[float],
+                                  Optional[np.ndarray]]] = []
+        self._accumulated: Optional[np.ndarray] = None
         self._frame_count = 0
         self._uses_times: Optional[bool] = None
         self._torso_last: Optional[np.ndarray] = None
@@ -469,12 +512,23 @@ class StreamingFeatureExtractor(_Params):
                 times = np.array([ref[3], timestamp]) if uses_times else None
                 dt = _window_dt(lag, times, np.array([1]), np.array([0]), self.rate_hz)
             else:
-                ref = (rel, sensor, angles, timestamp)
+                ref = (rel, sensor, angles, timestamp, None)
                 dt = np.array([0.0])
-            refs.append((ref[0], ref[1], ref[2], dt))
+            refs.append((ref[0], ref[1], ref[2], dt, ref[4]))
         prev = history[-1][1] if history else sensor
-        out = _assemble(rel, sensor, angles, prev, refs, layout, self.eig_floor)
-        history.append((rel, sensor, angles, timestamp))
+        base = None
+        if layout.feature_set == "roman2015":
+            rel_ref, sensor_ref, _angles_ref, dt, base_ref = refs[0]
+            base = spatiotemporal.base_features(rel, sensor, angles, prev, rel_ref, sensor_ref,
+                                                dt, layout.spatiotemporal, self.log_energy_frame)
+            self._accumulated = spatiotemporal.accumulate_step(self._accumulated, base,
+                                                               self._accumulation_decay)
+            out = spatiotemporal.assemble(base, base if base_ref is None else base_ref, dt,
+                                          self._accumulated)
+        else:
+            out = _assemble(rel, sensor, angles, prev, [r[:4] for r in refs], layout,
+                            self.eig_floor)
+        history.append((rel, sensor, angles, timestamp, base))
         if len(history) > max(self._scales()):
             del history[0]
         self._frame_count += 1

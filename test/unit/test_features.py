@@ -386,3 +386,20 @@ def test_real_utkinect_recording_streams_identically():
         assert expected.shape == (len(seq), 322)
         assert np.isfinite(expected).all()
         assert np.array_equal(expected, stream(streaming, seq.positions, seq.valid, seq.times))
+
+
+def test_extended_energies_are_the_roman2015_energies():
+    """The extended set's three energies and the companion paper's set compute eq. 5-7
+    alike (the extended set's log-energy is the torso-relative variant); only their
+    summation orders differ."""
+    frames = random_motion(30, 20, 12)
+    for window in (1, 10):
+        ext = FeatureExtractor("kinect20", window, feature_set="extended")
+        paper = FeatureExtractor("kinect20", window, feature_set="roman2015",
+                                 log_energy_frame="torso")
+        a = ext.transform(frames, ones(30, 20))
+        b = paper.transform(frames, ones(30, 20))
+        for name in ("energy:upper_velocity", "energy:log_pose", "energy:autocorrelation"):
+            np.testing.assert_allclose(a[:, ext.feature_names().index(name)],
+                                       b[:, paper.feature_names().index(name)], rtol=1e-12,
+                                       err_msg=name)
