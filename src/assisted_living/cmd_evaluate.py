@@ -2,6 +2,9 @@
 
 Cross-validation (thesis chapter 5.1):
   assisted-living evaluate --dataset utkinect --protocol loso --out artifacts/eval/utk
+The companion paper's protocol and base classifiers (thesis appendix A, table I):
+  assisted-living evaluate --dataset msr_action3d --protocol cross-subject-all \\
+      --base NBC,SVM,ANN --out artifacts/eval/msr_all
 Fixed model, no retraining:
   assisted-living evaluate --model models/default --dataset cad60 \\
       --map 'still=standing still,talking on the phone=talking on the phone' --out DIR
@@ -13,6 +16,8 @@ import sys
 import time
 
 from . import datasets, evaluation
+from .dbmm import BASE_CLASSIFIERS, THESIS_BASE
+from .features import FEATURE_SETS
 from .provenance import code_version, library_versions
 
 MSR_SETS = ("AS1", "AS2", "AS3")
@@ -25,8 +30,8 @@ def add_arguments(parser):
     parser.add_argument("--protocol", choices=evaluation.PROTOCOLS,
                         help="default: new-person (cad60, project), loso (utkinect), "
                              "cross-subject (msr_action3d)")
-    parser.add_argument("--methods", default=",".join(evaluation.METHODS),
-                        help="comma-separated subset of NBC,SVM,kNN,AV,DBMM")
+    parser.add_argument("--methods", help="comma-separated subset of the base classifiers, "
+                        "AV and DBMM (default: all of them)")
     parser.add_argument("--joints", type=int, choices=(15, 20),
                         help="15 maps 20-joint data to the OpenNI joints (default: native)")
     parser.add_argument("--classes", help="comma-separated labels to keep (default: cad60 the "
@@ -35,15 +40,19 @@ def add_arguments(parser):
                         "validation) or map them to the model's classes (--model)")
     parser.add_argument("--max-splits", type=int,
                         help="cross-subject-all: a seeded random sample of this many of the 252 "
-                             "splits per action set (default: all; ~6 s CPU per split)")
+                             "splits per action set (default: all)")
     parser.add_argument("--action-set", default="all", choices=MSR_SETS + ("all",),
                         help="msr_action3d: one action set or all three (default)")
     parser.add_argument("--msr-version", default="real_world", choices=("real_world", "screen"))
     parser.add_argument("--window", type=int, help="t_w in frames (default: 1 on utkinect, "
                         "else 1/3 s)")
-    parser.add_argument("--feature-set", default="thesis", help="thesis (default) or extended")
-    parser.add_argument("--smooth-span", type=int, default=11,
-                        help="moving-average span of eq. 3.8, 1 = off (default 11)")
+    parser.add_argument("--feature-set", default="thesis", choices=FEATURE_SETS,
+                        help="default: thesis")
+    parser.add_argument("--smooth-span", type=int,
+                        help="moving-average span of eq. 3.8, 1 = off (default: 11 for the "
+                             "thesis's feature sets (thesis, extended), as the thesis smooths its "
+                             "offline data; 1 for any other set, e.g. the companion paper's, "
+                             "which does not smooth)")
     parser.add_argument("--context", choices=("recording", "segment"),
                         help="utkinect: compute features over each whole recording and cut "
                              "the labelled segments out of them ('recording', default), or over "
@@ -56,8 +65,11 @@ def add_arguments(parser):
     parser.add_argument("--cache-dir", default=None,
                         help="feature cache (default artifacts/cache/features; 'none' = off)")
     parser.add_argument("--model", help="evaluate this trained model directory unchanged")
-    parser.add_argument("--base", help="with --model: the base classifiers the DBMM uses, e.g. "
-                        "NBC,SVM as on the thesis robot (default: all of the model's)")
+    parser.add_argument("--base", help="cross-validation: the DBMM's base classifiers, some of "
+                        f"{','.join(BASE_CLASSIFIERS)} (default {','.join(THESIS_BASE)}, the "
+                        "thesis's; NBC,SVM,ANN is the companion paper's). With --model: the "
+                        "model's base classifiers the DBMM uses, e.g. NBC,SVM as on the thesis "
+                        "robot (default: all of the model's)")
     parser.add_argument("--resample", choices=("model", "none"), default="model",
                         help="with --model: resample sequences recorded at another skeleton rate "
                              "to the model's (default), or use them as recorded")
@@ -108,6 +120,12 @@ def with_labels_among(seqs, classes):
 
 def _cross_validation(args, methods, out_dir) -> int:
     started = time.time()
+    base = parse_base(args.base)
+    methods = list(methods or evaluation.method_names(base))
+    missing = [m for m in methods if m not in evaluation.method_names(base)]
+    if missing:
+        raise ValueError(f"--methods {missing} are not among the base classifiers "
+                         f"{','.join(base)}, AV and DBMM")
     protocol = args.protocol or evaluation.DEFAULT_PROTOCOL[args.dataset]
     seqs = _relabel(load_sequences(args), evaluation.parse_label_map(args.map))
     classes = requested_classes(args)
@@ -123,8 +141,10 @@ def _cross_validation(args, methods, out_dir) -> int:
         classes = known + sorted(present - set(known))
     rate = float(seqs[0].rate_hz)
     window = args.window or evaluation.default_window(args.dataset, rate)
+    smooth_span = args.smooth_span if args.smooth_span is not None else \
+        evaluation.default_smooth_span(args.feature_set)
     config = evaluation.FeatureConfig(window=window, feature_set=args.feature_set,
-                                      smooth_span=args.smooth_span)
+                                      smooth_span=smooth_span)
     cache = None if (args.cache_dir or "").lower() == "none" else \
         (args.cache_dir or _repo() / "artifacts" / "cache" / "features")
     t0 = time.time()
@@ -148,12 +168,13 @@ def _cross_validation(args, methods, out_dir) -> int:
         "mode": "cross-validation", "dataset": args.dataset, "protocol": protocol,
         "feature_set": args.feature_set, "joint_model": seqs[0].joint_model,
         "n_features": int(feats[0].shape[1]),
-        "parameters": {"window": window, "smooth_span": args.smooth_span,
+        "parameters": {"window": window, "smooth_span": smooth_span,
                        "feature_context": context_mode,
                        "calibrate": args.calibrate, "memory": args.memory,
                        "normaliser": "min-max of the training folds, test values clipped to [0, 1]",
-                       "base_classifiers": "GaussianNB; linear SVC C=1 one-vs-one, Platt scaling; "
-                                           "kNN k=20", "label_map": args.map or "",
+                       "base": list(base),
+                       "base_classifiers": "; ".join(BASE_DESCRIPTIONS[b] for b in base),
+                       "label_map": args.map or "",
                        "msr_version": args.msr_version if args.dataset == "msr_action3d" else None,
                        "max_splits": args.max_splits,
                        "rate_hz": sorted({float(s.rate_hz) for s in seqs})},
@@ -168,40 +189,80 @@ def _cross_validation(args, methods, out_dir) -> int:
                                        protocol, methods=methods, calibrate=args.calibrate,
                                        memory=args.memory, classes=classes,
                                        n_jobs=args.jobs, progress=not args.quiet,
-                                       max_splits=args.max_splits)
+                                       max_splits=args.max_splits, base=base)
         per_group[name] = {"classes": cv.classes, "methods": cv.methods, "folds": cv.folds,
-                           "per_fold_accuracy": cv.per_fold}
-        suffix = "" if len(groups) == 1 else f"_{name}"
-        label = f"{args.dataset} {protocol}" + ("" if len(groups) == 1 else f" {name}")
+                           "per_fold_accuracy": cv.per_fold, "timing": cv.timing,
+                           "initial_weights_per_fold": cv.initial_weights}
+        suffix = "" if name == "all" else f"_{name}"
+        label = f"{args.dataset} {protocol}" + ("" if name == "all" else f" {name}")
         for method, metrics in cv.methods.items():
             evaluation.plot_confusion(out_dir / f"confusion_{method}{suffix}.png", metrics["confusion"],
                                       cv.classes, f"{method}, {label} (% of true-class frames)")
         tables.append(evaluation.markdown_table(cv.methods, label))
-    if len(groups) == 1:
+    if len(groups) == 1 and args.dataset != "msr_action3d":
         results.update(per_group["all"])
     else:
         results["action_sets"] = per_group
         results["folds"] = sum(g["folds"] for g in per_group.values())
+        keys = ("accuracy", "precision", "recall", "sequence_accuracy") + \
+            (("accuracy_std",) if protocol == "cross-subject-all" else ())
         results["methods"] = {
             m: {key: float(sum(g["methods"][m][key] for g in per_group.values()) / len(per_group))
-                for key in ("accuracy", "precision", "recall", "sequence_accuracy")}
+                for key in keys}
             for m in methods}
-        tables.append(evaluation.markdown_table(results["methods"], f"{args.dataset} {protocol} "
-                                                f"mean of {', '.join(per_group)}"))
+        if len(per_group) > 1:
+            tables.append(evaluation.markdown_table(results["methods"], f"{args.dataset} "
+                                                    f"{protocol} mean of {', '.join(per_group)}"))
+        if protocol == "cross-subject-all":
+            table = evaluation.split_table({n: g["methods"] for n, g in per_group.items()},
+                                           methods, f"{args.dataset} {protocol}, "
+                                           f"{per_group[groups[0][0]]['folds']} splits per set "
+                                           "(companion paper, table I)")
+            results["table_i"] = {"columns": table["columns"], "rows": table["rows"]}
+            tables.append(table["markdown"])
+    results["timing"] = {key: sum(g["timing"].get(key, 0) for g in per_group.values())
+                         for key in ("shared_fits", "shared_fit_cpu_s", "unshared_fits",
+                                     "unshared_fit_cpu_s", "split_cpu_s", "wall_s")}
+    results["timing"]["worker_cpu_s"] = sum(results["timing"][k] for k in
+                                            ("shared_fit_cpu_s", "unshared_fit_cpu_s", "split_cpu_s"))
     results["wall_time_s"] = time.time() - started
     results["feature_time_s"] = feature_seconds
     path = evaluation.write_results(out_dir, results)
     print("\n\n".join(tables))
+    timing = results["timing"]
     print(f"\n{results['folds']} folds, {results['sequences']} sequences, {results['frames']} "
-          f"frames, {results['wall_time_s']:.1f} s; wrote {path}")
+          f"frames, {results['wall_time_s']:.1f} s wall ({feature_seconds:.1f} s features); "
+          f"fits CPU {timing['worker_cpu_s']:.1f} s: {timing['shared_fits']} shared "
+          f"calibration fits {timing['shared_fit_cpu_s']:.1f} s, {timing['unshared_fits']} in "
+          f"splits {timing['unshared_fit_cpu_s']:.1f} s, the rest of the splits "
+          f"{timing['split_cpu_s']:.1f} s; wrote {path}")
     return 0
 
 
+BASE_DESCRIPTIONS = {"NBC": "GaussianNB", "SVM": "linear SVC C=1 one-vs-one, Platt scaling",
+                     "kNN": "kNN k=20",
+                     "ANN": "MLP 40 tanh hidden units, softmax output, early stopping on "
+                            "held-out training subjects"}
+
+
+def parse_base(text):
+    """``'NBC,SVM,ANN'`` -> ('NBC', 'SVM', 'ANN'); None -> the thesis's base set."""
+    if not text:
+        return THESIS_BASE
+    base = tuple(b.strip() for b in text.split(",") if b.strip())
+    unknown = [b for b in base if b not in BASE_CLASSIFIERS]
+    if unknown or not base or len(set(base)) != len(base):
+        raise ValueError(f"--base must name distinct base classifiers among "
+                         f"{','.join(BASE_CLASSIFIERS)}, got {text!r}")
+    return base
+
+
 def run(args) -> int:
-    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
-    unknown = [m for m in methods if m not in evaluation.METHODS]
+    allowed = evaluation.method_names(BASE_CLASSIFIERS)
+    methods = [m.strip() for m in (args.methods or "").split(",") if m.strip()] or None
+    unknown = [m for m in methods or [] if m not in allowed]
     if unknown:
-        print(f"evaluate: unknown methods {unknown}; known: {', '.join(evaluation.METHODS)}",
+        print(f"evaluate: unknown methods {unknown}; known: {', '.join(allowed)}",
               file=sys.stderr)
         return 2
     out_dir = pathlib.Path(args.out) if args.out else _repo() / "artifacts" / "eval" / args.dataset

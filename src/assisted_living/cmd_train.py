@@ -15,6 +15,8 @@ import sys
 import time
 
 from . import datasets, evaluation
+from .dbmm import BASE_CLASSIFIERS, THESIS_BASE
+from .features import FEATURE_SETS
 
 
 def add_arguments(parser):
@@ -37,7 +39,11 @@ def add_arguments(parser):
     parser.add_argument("--risk-classes", help="comma-separated risk classes (default: "
                         "falling down, running, jumping among the classes)")
     parser.add_argument("--window", type=int, help="t_w in frames (default: 1 on utkinect, else 1/3 s)")
-    parser.add_argument("--feature-set", default="thesis", help="thesis (default) or extended")
+    parser.add_argument("--feature-set", default="thesis", choices=FEATURE_SETS,
+                        help="default: thesis")
+    parser.add_argument("--base", help=f"the DBMM's base classifiers, some of "
+                        f"{','.join(BASE_CLASSIFIERS)} (default {','.join(THESIS_BASE)}, the "
+                        "thesis's; NBC,SVM,ANN is the companion paper's)")
     parser.add_argument("--smooth-span", type=int, default=1,
                         help="moving average on the training features (default 1 = off, as "
                              "the online recogniser does not smooth)")
@@ -90,9 +96,9 @@ def _report(model, out) -> None:
 
 def run(args) -> int:
     if args.recipe:
-        if args.dataset or args.map or args.classes:
-            print("train: --recipe gives the datasets, maps and classes; drop --dataset, --map "
-                  "and --classes", file=sys.stderr)
+        if args.dataset or args.map or args.classes or args.base:
+            print("train: --recipe gives the datasets, maps, classes and model settings; drop "
+                  "--dataset, --map, --classes and --base", file=sys.stderr)
             return 2
         return _run_recipe(args)
     if args.extra_data or args.exclude_dataset:
@@ -101,7 +107,7 @@ def run(args) -> int:
     if not args.dataset:
         print("train: give --recipe or --dataset", file=sys.stderr)
         return 2
-    from .cmd_evaluate import _relabel, requested_classes, with_labels_among
+    from .cmd_evaluate import _relabel, parse_base, requested_classes, with_labels_among
     from .model import ActivityModel
     started = time.time()
     try:
@@ -116,11 +122,12 @@ def run(args) -> int:
         window = args.window or evaluation.default_window(args.dataset, rate)
         risk = [c.strip() for c in args.risk_classes.split(",")] if args.risk_classes else None
         extra = {} if args.knn_max_samples is None else {"knn_max_samples": args.knn_max_samples}
+        base = parse_base(args.base)
         model = ActivityModel.fit(seqs, window=window, rate_hz=rate, feature_set=args.feature_set,
                                   classes=classes, risk_classes=risk, calibrate=args.calibrate,
                                   memory=args.memory, smooth_span=args.smooth_span,
                                   description=args.description or f"trained on {args.dataset}",
-                                  progress=not args.quiet, **extra)
+                                  progress=not args.quiet, base=base, **extra)
         out = _save(model, args, started, dataset=args.dataset, label_map=args.map or "")
     except (FileNotFoundError, ValueError) as exc:
         print(f"train: {exc}", file=sys.stderr)

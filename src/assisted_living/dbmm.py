@@ -6,7 +6,11 @@ Three pieces:
   estimators (section 3.3): ``"NBC"`` Gaussian naive Bayes, ``"SVM"`` linear SVM
   one-vs-one with C = 1 and Platt-scaled probabilities
   (``CalibratedClassifierCV(SVC(kernel="linear", C=1), method="sigmoid", ensemble=False)``,
-  libsvm's own ``probability=True`` being deprecated in scikit-learn 1.9), ``"kNN"`` k = 20.
+  libsvm's own ``probability=True`` being deprecated in scikit-learn 1.9), ``"kNN"`` k = 20;
+  and the companion paper's (thesis appendix A, section V) ``"ANN"``: one hidden layer
+  of 40 tanh units and a softmax output (:class:`NeuralNetClassifier`, scikit-learn's
+  MLPClassifier with early stopping on whole held-out training groups). The base set is a
+  parameter: ``THESIS_BASE`` NBC+SVM+kNN (the default), ``PAPER_BASE`` NBC+SVM+ANN.
 - :class:`DBMMEnsemble` (and :class:`AverageEnsemble`) fit those base classifiers and the
   DBMM's initial weights; they follow scikit-learn conventions (``fit`` returns self,
   fitted attributes end in ``_``) and predict through small array-only "compiled" members
@@ -19,7 +23,7 @@ Three pieces:
 Calibration (``calibrate``). The entropy-based weights reward the most *confident* base
 classifier, not the most accurate one; Gaussian naive Bayes on these strongly correlated
 features is badly overconfident (posteriors of 1.0 that are often wrong), so a literal
-DBMM drifts toward it. ``calibrate=True`` (the default) passes naive Bayes and kNN through
+DBMM drifts toward it. ``calibrate=True`` (the default) passes naive Bayes, kNN and the ANN through
 the same Platt sigmoid as the SVM (one sigmoid per class on out-of-fold scores, normalised,
 exactly ``CalibratedClassifierCV(method="sigmoid", ensemble=False)``), so that a base
 classifier's confidence means what it says. ``calibrate=False`` keeps their raw
@@ -32,49 +36,145 @@ one sequence land in both sides and calibration is optimistic). The out-of-fold 
 serve twice: they fit the Platt sigmoids, and their calibrated (or raw) posteriors give the
 initial weights, so a classifier that merely memorised its training frames (kNN predicting
 its own neighbours) earns no weight for it. Cost: ``cv + 1`` fits per base classifier.
+``fit(..., out_of_fold=...)`` takes those raw out-of-fold scores computed elsewhere (the
+cross-validation shares the fits of repeated subject sets between its splits).
 """
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 from scipy.optimize import minimize
 from scipy.special import entr, expit
-from sklearn.base import clone
+from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.calibration import CalibratedClassifierCV
 from sklearn.model_selection import StratifiedGroupKFold, StratifiedKFold
 from sklearn.naive_bayes import GaussianNB
 from sklearn.neighbors import KNeighborsClassifier
+from sklearn.neural_network import MLPClassifier
 from sklearn.svm import SVC
 
 from .params import check_number
 
-BASE_CLASSIFIERS = ("NBC", "SVM", "kNN")
+BASE_CLASSIFIERS = ("NBC", "SVM", "kNN", "ANN")
+THESIS_BASE = ("NBC", "SVM", "kNN")
+"""The thesis's base classifiers (section 3.3), the default."""
+PAPER_BASE = ("NBC", "SVM", "ANN")
+"""The companion paper's (thesis appendix A, section V and table I)."""
 WEIGHT_CRITERIA = ("entropy", "cross_entropy")
 KNN_NEIGHBOURS = 20
 SVM_C = 1.0
+ANN_HIDDEN_UNITS = 40
 
 
-def _raw_estimator(name: str):
-    """The thesis's uncalibrated estimator for ``name`` (section 3.3)."""
+class NeuralNetClassifier(ClassifierMixin, BaseEstimator):
+    """The companion paper's ANN (thesis appendix A, section V): a feed-forward network with
+    one hidden layer of ``hidden_units`` (40) tanh neurons and a softmax output, trained by
+    scikit-learn's ``MLPClassifier`` (Adam, its default L2 penalty and learning rate).
+
+    The paper gives no training details; early stopping is ours. ``fit(X, y, groups)``
+    holds out whole groups (subjects or recordings, about ``validation_fraction`` of them,
+    at least one, chosen with ``random_state``) as the validation set: frames of one
+    sequence are nearly identical, so MLPClassifier's own ``early_stopping`` (random
+    frames) would validate on copies of its training frames. It trains one epoch at a
+    time (``partial_fit``) for at most ``max_epochs``, stops after ``patience`` epochs
+    without a validation accuracy higher by ``tol`` (MLPClassifier's own criterion, 10
+    epochs and 1e-4 as its defaults), and keeps the weights of the first best epoch. Without
+    groups (or with one group) the validation frames are a seeded random
+    ``validation_fraction`` of the frames (optimistic, as for the calibration folds).
+
+    Fitted: ``classes_``, ``network_`` (the MLPClassifier at its best epoch),
+    ``best_epoch_`` (1-based), ``validation_score_`` (accuracy per epoch), ``validation_rows_``
+    (indices of the validation rows in X).
+    """
+
+    def __init__(self, hidden_units=ANN_HIDDEN_UNITS, validation_fraction=0.2, max_epochs=200,
+                 patience=10, tol=1e-4, random_state=0):
+        self.hidden_units = hidden_units
+        self.validation_fraction = validation_fraction
+        self.max_epochs = max_epochs
+        self.patience = patience
+        self.tol = tol
+        self.random_state = random_state
+
+    def _validation_rows(self, y, groups):
+        rng = np.random.default_rng(self.random_state)
+        if groups is not None:
+            groups = np.asarray(groups)
+            if groups.shape != y.shape:
+                raise ValueError("groups needs one entry per training row")
+            names = np.unique(groups)
+            if len(names) >= 2:
+                n_val = min(len(names) - 1, max(1, int(round(self.validation_fraction * len(names)))))
+                held = rng.choice(names, size=n_val, replace=False)
+                return np.flatnonzero(np.isin(groups, held))
+        n_val = min(len(y) - 1, max(1, int(round(self.validation_fraction * len(y)))))
+        return np.sort(rng.choice(len(y), size=n_val, replace=False))
+
+    def fit(self, X, y, groups=None) -> "NeuralNetClassifier":
+        X = np.asarray(X, dtype=float)
+        y = np.asarray(y)
+        self.classes_, y_idx = np.unique(y, return_inverse=True)
+        val = self._validation_rows(y_idx, groups)
+        train = np.setdiff1d(np.arange(len(y_idx)), val)
+        net = MLPClassifier(hidden_layer_sizes=(int(self.hidden_units),), activation="tanh",
+                            solver="adam",
+                            # an instance, not a seed: MLPClassifier re-reads an integer
+                            # seed at every partial_fit, which would repeat one shuffle
+                            random_state=np.random.RandomState(self.random_state))
+        all_classes = np.arange(len(self.classes_))
+        xv, yv = X[val], y_idx[val]
+        best, best_score, since, scores = None, -np.inf, 0, []
+        for epoch in range(int(self.max_epochs)):
+            net.partial_fit(X[train], y_idx[train], classes=all_classes)
+            score = float(np.mean(np.argmax(net.predict_proba(xv), axis=1) == yv))
+            scores.append(score)
+            if score > best_score + self.tol:
+                best_score, since = score, 0
+                best = (epoch + 1, [w.copy() for w in net.coefs_],
+                        [b.copy() for b in net.intercepts_])
+            else:
+                since += 1
+                if since >= self.patience:
+                    break
+        self.best_epoch_, net.coefs_, net.intercepts_ = best
+        self.network_ = net
+        self.validation_score_ = np.array(scores)
+        self.validation_rows_ = val
+        return self
+
+    def predict_proba(self, X) -> np.ndarray:
+        return self.network_.predict_proba(np.asarray(X, dtype=float))
+
+    def predict(self, X) -> np.ndarray:
+        return self.classes_[np.argmax(self.predict_proba(X), axis=1)]
+
+
+def _raw_estimator(name: str, random_state=0):
+    """The uncalibrated estimator for ``name`` (thesis section 3.3; ANN: appendix A)."""
     if name == "NBC":
         return GaussianNB()
     if name == "SVM":
         return SVC(kernel="linear", C=SVM_C)          # one-vs-one, as libsvm
     if name == "kNN":
         return KNeighborsClassifier(n_neighbors=KNN_NEIGHBOURS)
+    if name == "ANN":
+        return NeuralNetClassifier(random_state=random_state)
     raise ValueError(f"unknown base classifier {name!r}; known: {BASE_CLASSIFIERS}")
 
 
-def make_base_classifier(name: str, calibrate: bool = False, cv=5):
-    """A scikit-learn estimator with ``predict_proba`` for ``"NBC"``, ``"SVM"`` or ``"kNN"``.
+def make_base_classifier(name: str, calibrate: bool = False, cv=5, random_state=0):
+    """A scikit-learn estimator with ``predict_proba`` for ``"NBC"``, ``"SVM"``, ``"kNN"``
+    or ``"ANN"``.
 
     ``"SVM"`` is always ``CalibratedClassifierCV(SVC(kernel="linear", C=1),
-    method="sigmoid", ensemble=False, cv=cv)``; ``calibrate=True`` wraps ``"NBC"`` and
-    ``"kNN"`` in the same calibration. ``cv`` may be a number of folds or a list of
-    (train, test) index pairs (use group-aware splits). :class:`DBMMEnsemble` computes the
-    same models more cheaply (shared out-of-fold scores); use this for a stand-alone
+    method="sigmoid", ensemble=False, cv=cv)``; ``calibrate=True`` wraps the others in the
+    same calibration. ``cv`` may be a number of folds or a list of (train, test) index
+    pairs (use group-aware splits). ``"ANN"`` is a :class:`NeuralNetClassifier` seeded
+    with ``random_state``; inside ``CalibratedClassifierCV`` it gets no groups (random
+    validation frames). :class:`DBMMEnsemble` computes the same models more cheaply
+    (shared out-of-fold scores) and gives the ANN its groups; use this for a stand-alone
     classifier.
     """
-    raw = _raw_estimator(name)
+    raw = _raw_estimator(name, random_state)
     if name == "SVM" or calibrate:
         return CalibratedClassifierCV(raw, method="sigmoid", cv=cv, ensemble=False)
     return raw
@@ -248,6 +348,44 @@ class _KNearest(_Member):
                 "n_classes": np.array(self.n_classes), "k": np.array(self.k)}
 
 
+class _NeuralNet(_Member):
+    """MLPClassifier.predict_proba of one tanh hidden layer: ``softmax(tanh(x W1 + b1) W2 +
+    b2)`` (two classes: one logistic output unit, ``[1 - p, p]``)."""
+
+    kind = "ANN"
+
+    def __init__(self, w_hidden, b_hidden, w_out, b_out, n_classes):
+        super().__init__(int(n_classes))
+        self.w_hidden = np.asarray(w_hidden, dtype=float)
+        self.b_hidden = np.asarray(b_hidden, dtype=float)
+        self.w_out = np.asarray(w_out, dtype=float)
+        self.b_out = np.asarray(b_out, dtype=float)
+        outputs = 1 if self.n_classes == 2 else self.n_classes
+        if self.w_hidden.ndim != 2 or self.w_out.shape != (self.w_hidden.shape[1], outputs) \
+                or self.b_hidden.shape != (self.w_hidden.shape[1],) or self.b_out.shape != (outputs,):
+            raise ValueError("inconsistent ANN weights")
+
+    @classmethod
+    def from_sklearn(cls, est, classes):
+        if len(est.classes_) != len(classes):
+            raise ValueError("the ANN must be fitted on every class")
+        net = est.network_
+        return cls(net.coefs_[0], net.intercepts_[0], net.coefs_[1], net.intercepts_[1],
+                   len(classes))
+
+    def scores(self, x):
+        z = np.tanh(x @ self.w_hidden + self.b_hidden) @ self.w_out + self.b_out
+        if self.n_classes == 2:
+            p = expit(z[:, 0])
+            return np.stack([1.0 - p, p], axis=1)
+        e = np.exp(z - z.max(axis=1, keepdims=True))
+        return e / e.sum(axis=1, keepdims=True)
+
+    def _arrays(self):
+        return {"w_hidden": self.w_hidden, "b_hidden": self.b_hidden, "w_out": self.w_out,
+                "b_out": self.b_out, "n_classes": np.array(self.n_classes)}
+
+
 def _expand_classes(est_classes, classes, *arrays_and_fill):
     """Per-class arrays of an estimator fitted on a subset of ``classes``, widened."""
     index = np.searchsorted(classes, est_classes)
@@ -268,6 +406,9 @@ def _member_from_arrays(kind: str, arrays: Dict[str, np.ndarray]) -> _Member:
     elif kind == "kNN":
         member = _KNearest(arrays["train_x"], arrays["train_y"], int(arrays["n_classes"]),
                            int(arrays["k"]))
+    elif kind == "ANN":
+        member = _NeuralNet(arrays["w_hidden"], arrays["b_hidden"], arrays["w_out"],
+                            arrays["b_out"], int(arrays["n_classes"]))
     else:
         raise ValueError(f"unknown base classifier {kind!r}")
     if "platt_a" in arrays:
@@ -296,7 +437,7 @@ def training_folds(y, groups=None, n_splits: int = 5):
     return list(StratifiedKFold(n_splits=k).split(np.zeros(len(y)), y))
 
 
-def _raw_scores(name, est, x, classes):
+def raw_scores(name, est, x, classes):
     """Uncalibrated scores of a fold estimator over all ``classes`` (absent class: 0
     probability, or an ovr decision of -1, below every real one)."""
     if name == "SVM":
@@ -313,41 +454,61 @@ def _raw_scores(name, est, x, classes):
     return wide
 
 
-def _fit_member(name, x, y_idx, classes, folds, calibrate, knn_max_samples, random_state):
-    """The compiled member fitted on all rows, and its out-of-fold posteriors (N, C)."""
-    n_classes = len(classes)
-    raw = _raw_estimator(name)
-    fit_x, fit_y = x, y_idx
-    if name == "kNN" and knn_max_samples is not None and len(y_idx) > knn_max_samples:
-        keep = _stratified_subsample(y_idx, knn_max_samples, random_state)
-        fit_x, fit_y = x[keep], y_idx[keep]
-    oof = np.zeros((len(y_idx), n_classes))
-    for train, test in folds:
-        tx, ty = x[train], y_idx[train]
-        if name == "kNN" and knn_max_samples is not None and len(ty) > knn_max_samples:
-            keep = _stratified_subsample(ty, knn_max_samples, random_state)
-            tx, ty = tx[keep], ty[keep]
-        est = clone(raw)
-        if name == "kNN":
-            est.set_params(n_neighbors=min(KNN_NEIGHBOURS, len(ty)))
-        est.fit(tx, ty)
-        oof[test] = _raw_scores(name, est, x[test], np.arange(n_classes))
-    final = clone(raw)
+def fit_raw_estimator(name, x, y_idx, groups=None, knn_max_samples=None, random_state=0):
+    """The uncalibrated estimator ``name`` fitted on rows (x, y_idx); ``groups`` serve the
+    ANN's validation split (training groups only), ``knn_max_samples`` kNN's subset."""
+    est = _raw_estimator(name, random_state)
     if name == "kNN":
-        final.set_params(n_neighbors=min(KNN_NEIGHBOURS, len(fit_y)))
-    final.fit(fit_x, fit_y)
+        x, y_idx = _knn_rows(x, y_idx, knn_max_samples, random_state)
+        est.set_params(n_neighbors=min(KNN_NEIGHBOURS, len(y_idx)))
+    if name == "ANN":
+        return est.fit(x, y_idx, groups=groups)
+    return est.fit(x, y_idx)
+
+
+def out_of_fold_scores(names, x, y_idx, n_classes, folds, groups=None, knn_max_samples=None,
+                       random_state=0) -> np.ndarray:
+    """(n_base, N, C) raw (uncalibrated) out-of-fold scores of the base classifiers
+    ``names`` over ``folds`` ((train, test) index pairs): what :meth:`DBMMEnsemble.fit`
+    computes inside the training data, and what it accepts as ``out_of_fold``."""
+    oof = np.zeros((len(names), len(y_idx), n_classes))
+    for train, test in folds:
+        fold_groups = None if groups is None else np.asarray(groups)[train]
+        for i, name in enumerate(names):
+            est = fit_raw_estimator(name, x[train], y_idx[train], fold_groups, knn_max_samples,
+                                    random_state)
+            oof[i, test] = raw_scores(name, est, x[test], np.arange(n_classes))
+    return oof
+
+
+def _fit_member(name, x, y_idx, classes, oof, groups, calibrate, knn_max_samples, random_state):
+    """The compiled member fitted on all rows, and its out-of-fold posteriors (N, C) from
+    the raw out-of-fold scores ``oof`` (Platt-scaled when calibrated)."""
+    n_classes = len(classes)
+    final = fit_raw_estimator(name, x, y_idx, groups, knn_max_samples, random_state)
     all_classes = np.arange(n_classes)
     if name == "NBC":
         member = _NaiveBayes.from_sklearn(final, all_classes)
     elif name == "SVM":
         member = _LinearSVM.from_sklearn(final, all_classes)
+    elif name == "ANN":
+        member = _NeuralNet.from_sklearn(final, all_classes)
     else:
-        member = _KNearest(fit_x, fit_y, n_classes, final.n_neighbors)
+        member = _KNearest(*_knn_rows(x, y_idx, knn_max_samples, random_state), n_classes,
+                           final.n_neighbors)
     if name == "SVM" or calibrate:
         ab = np.array([platt_fit(oof[:, c], y_idx == c) for c in range(n_classes)])
         member.platt_a, member.platt_b = ab[:, 0], ab[:, 1]
         oof = _platt_apply(oof, member.platt_a, member.platt_b)
     return member, final, oof
+
+
+def _knn_rows(x, y_idx, knn_max_samples, random_state):
+    """The rows kNN keeps: all, or a stratified subset of ``knn_max_samples``."""
+    if knn_max_samples is not None and len(y_idx) > knn_max_samples:
+        keep = _stratified_subsample(y_idx, knn_max_samples, random_state)
+        return x[keep], y_idx[keep]
+    return x, y_idx
 
 
 def _stratified_subsample(y_idx, n_max, random_state):
@@ -384,7 +545,7 @@ def posterior_entropy(proba) -> np.ndarray:
 class _MemberEnsemble:
     """Shared fitting and prediction of the base classifiers."""
 
-    def _fit_members(self, X, y, groups):
+    def _fit_members(self, X, y, groups, out_of_fold=None):
         X = np.asarray(X, dtype=float)
         y = np.asarray(y)
         if X.ndim != 2 or len(X) != len(y):
@@ -397,11 +558,22 @@ class _MemberEnsemble:
         self.classes_, y_idx = np.unique(y, return_inverse=True)
         if len(self.classes_) < 2:
             raise ValueError("need at least two classes to fit")
-        folds = training_folds(y_idx, groups, self.cv)
+        if groups is not None:
+            groups = np.asarray(groups)
+            if groups.shape != y_idx.shape:
+                raise ValueError("groups needs one entry per training row")
+        if out_of_fold is None:
+            out_of_fold = out_of_fold_scores(names, X, y_idx, len(self.classes_),
+                                             training_folds(y_idx, groups, self.cv), groups,
+                                             self.knn_max_samples, self.random_state)
+        out_of_fold = np.asarray(out_of_fold, dtype=float)
+        if out_of_fold.shape != (len(names), len(y_idx), len(self.classes_)):
+            raise ValueError(f"out_of_fold must be (n_base, N, C) = "
+                             f"{(len(names), len(y_idx), len(self.classes_))}, got {out_of_fold.shape}")
         self.members_, self.estimators_, oof = [], [], []
-        for name in names:
-            member, est, member_oof = _fit_member(name, X, y_idx, self.classes_, folds,
-                                                  self.calibrate, self.knn_max_samples,
+        for name, member_scores in zip(names, out_of_fold):
+            member, est, member_oof = _fit_member(name, X, y_idx, self.classes_, member_scores,
+                                                  groups, self.calibrate, self.knn_max_samples,
                                                   self.random_state)
             self.members_.append(member)
             self.estimators_.append(est)
@@ -459,7 +631,7 @@ class AverageEnsemble(_MemberEnsemble):
     ``knn_max_samples``, ``random_state``); ``fit(X, y, groups=None)``.
     """
 
-    def __init__(self, base=BASE_CLASSIFIERS, calibrate=True, cv=5, knn_max_samples=None,
+    def __init__(self, base=THESIS_BASE, calibrate=True, cv=5, knn_max_samples=None,
                  random_state=0):
         self.base = base
         self.calibrate = calibrate
@@ -467,8 +639,8 @@ class AverageEnsemble(_MemberEnsemble):
         self.knn_max_samples = knn_max_samples
         self.random_state = random_state
 
-    def fit(self, X, y, groups=None) -> "AverageEnsemble":
-        self._fit_members(X, y, groups)
+    def fit(self, X, y, groups=None, out_of_fold=None) -> "AverageEnsemble":
+        self._fit_members(X, y, groups, out_of_fold)
         return self
 
     def predict_proba(self, X) -> np.ndarray:
@@ -480,8 +652,10 @@ class DBMMEnsemble(_MemberEnsemble):
 
     Parameters
     ----------
-    base : names of the base classifiers, default ``("NBC", "SVM", "kNN")`` (thesis 3.3).
-    calibrate : Platt-scale NBC and kNN too (default True; see the module docstring).
+    base : names of the base classifiers among ``BASE_CLASSIFIERS``, default
+        ``THESIS_BASE`` = ``("NBC", "SVM", "kNN")`` (thesis 3.3); the companion paper's is
+        ``PAPER_BASE`` = ``("NBC", "SVM", "ANN")``.
+    calibrate : Platt-scale NBC, kNN and the ANN too (default True; see the module docstring).
     memory : s, the number of past base posteriors in the dynamic weight update (5).
     floor, weight_mixing : anti-lock-in parameters handed to :class:`DBMMFilter`.
     weight_criterion : how the initial weights are scored on the out-of-fold training
@@ -491,7 +665,8 @@ class DBMMEnsemble(_MemberEnsemble):
     cv : folds inside the training data for calibration and weights (5).
     knn_max_samples : keep at most this many training rows (stratified random subset) in
         kNN, which bounds its per-frame cost online; None keeps all (thesis).
-    random_state : seed of that subset.
+    random_state : seed of that subset and of the ANN (its weights, shuffles and
+        validation groups).
 
     Fitted attributes: ``classes_`` (sorted labels), ``base_names_``, ``weights_`` (n_base,
     summing to 1), ``members_`` (compiled predictors), ``estimators_`` (the scikit-learn
@@ -505,7 +680,7 @@ class DBMMEnsemble(_MemberEnsemble):
     ``filt.update(ens.base_predict_proba_row(x))`` per frame.
     """
 
-    def __init__(self, base=BASE_CLASSIFIERS, calibrate=True, memory=5, floor=1e-3,
+    def __init__(self, base=THESIS_BASE, calibrate=True, memory=5, floor=1e-3,
                  weight_mixing=0.1, weight_criterion="entropy", cv=5, knn_max_samples=None,
                  random_state=0):
         self.base = base
@@ -518,16 +693,20 @@ class DBMMEnsemble(_MemberEnsemble):
         self.knn_max_samples = knn_max_samples
         self.random_state = random_state
 
-    def fit(self, X, y, groups=None) -> "DBMMEnsemble":
+    def fit(self, X, y, groups=None, out_of_fold=None) -> "DBMMEnsemble":
         """Fit the base classifiers on (X, y) and the initial weights out-of-fold.
 
         ``groups`` (N,): the sequence (or recording) of each row, so that the folds inside
-        the training data never split a sequence. Strongly recommended.
+        the training data never split a sequence (and the ANN validates on whole groups).
+        Strongly recommended.
+        ``out_of_fold`` (n_base, N, C): the base classifiers' raw out-of-fold scores, in
+        the order of ``base`` and of the sorted classes, computed by the caller (e.g.
+        :func:`out_of_fold_scores`); default: computed here over ``training_folds``.
         """
         if self.weight_criterion not in WEIGHT_CRITERIA:
             raise ValueError(f"weight_criterion must be one of {WEIGHT_CRITERIA}")
         DBMMFilter(np.ones(len(self.base)), self.memory, self.floor, self.weight_mixing)
-        oof, y_idx = self._fit_members(X, y, groups)
+        oof, y_idx = self._fit_members(X, y, groups, out_of_fold)
         if self.weight_criterion == "entropy":
             h = posterior_entropy(oof).mean(axis=1)                 # eq. 2.24 on training
         else:

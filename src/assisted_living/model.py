@@ -31,7 +31,7 @@ from typing import Dict, List, Mapping, Optional, Sequence as SequenceType
 import numpy as np
 
 from .activities import RISK_ACTIVITIES
-from .dbmm import DBMMEnsemble
+from .dbmm import THESIS_BASE, DBMMEnsemble
 from .decision import DecisionSettings, WindowDecider
 from .features import FEATURE_VERSION, FeatureExtractor, StreamingFeatureExtractor
 from .preprocessing import MinMaxNormalizer, moving_average, stream_break
@@ -43,6 +43,7 @@ from .skeleton import get_joint_model
 MODEL_FORMAT = "assisted_living activity model"
 MODEL_FORMAT_VERSION = 1
 _FILES = ("model.json", "arrays.npz", "manifest.json")
+_PICKLE_SUFFIXES = (".pkl", ".pickle", ".joblib", ".sav")  # refused, never read
 
 
 class ModelError(ValueError):
@@ -128,7 +129,8 @@ class ActivityModel:
             risk_classes: Optional[SequenceType[str]] = None, calibrate: bool = True,
             memory: int = 5, smooth_span: int = 1, decision: Optional[DecisionSettings] = None,
             description: str = "", progress: bool = False, frame_stride: int = 1,
-            max_class_frames: Optional[int] = None, **ensemble_params) -> "ActivityModel":
+            max_class_frames: Optional[int] = None, base: SequenceType[str] = THESIS_BASE,
+            **ensemble_params) -> "ActivityModel":
         """Train on ``sequences`` (frame labels ``seq.labels``; frames whose label is not in
         ``classes``, default every label, are left out).
 
@@ -143,6 +145,9 @@ class ActivityModel:
         cuts training time and the kNN memory at little cost in accuracy.
         ``max_class_frames``: a class with more training frames than this keeps that many,
         evenly spaced over its frames in sequence order (no class swamps the others).
+        ``base``: the DBMM's base classifiers (default the thesis's NBC, SVM, kNN;
+        ``dbmm.PAPER_BASE`` NBC, SVM, ANN is the companion paper's); the ANN validates its
+        early stopping on whole held-out training subjects.
         """
         check_number("frame_stride", frame_stride, minimum=1, integer=True)
         from tqdm import tqdm
@@ -177,7 +182,8 @@ class ActivityModel:
         if missing:
             raise ValueError(f"no training frame of the classes {missing}")
         normalizer = MinMaxNormalizer().fit(x)
-        ensemble = DBMMEnsemble(calibrate=calibrate, memory=memory, **ensemble_params)
+        ensemble = DBMMEnsemble(base=tuple(base), calibrate=calibrate, memory=memory,
+                                **ensemble_params)
         if progress:
             print(f"fitting the DBMM's {', '.join(ensemble.base)} on {len(x)} frames of "
                   f"{len(subjects)} subjects ({ensemble.cv} calibration folds)", file=sys.stderr,
@@ -283,6 +289,10 @@ class ActivityModel:
         missing = [f for f in _FILES if not (directory / f).is_file()]
         if missing:
             raise ModelError(f"model directory {directory} is incomplete: missing {', '.join(missing)}")
+        pickles = sorted(f.name for f in directory.iterdir() if f.suffix.lower() in _PICKLE_SUFFIXES)
+        if pickles:
+            raise ModelError(f"model directory {directory} holds {', '.join(pickles)}: this library "
+                             "never unpickles (a pickle can run code); remove it or retrain")
         try:
             spec = json.loads((directory / "model.json").read_text(encoding="utf-8"))
             manifest = json.loads((directory / "manifest.json").read_text(encoding="utf-8"))

@@ -172,3 +172,36 @@ synthetic:
     assert rows["utkinect"]["cells"]["walking"]["sequences"] == 20
     text = (out / "report.md").read_text()
     assert "| florence3d |" in text and "| utkinect |" in text and "**" in text
+
+
+def test_evaluate_cross_validation_with_the_papers_base_set(project_dir, tmp_path, capsys):
+    out = tmp_path / "eval_paper"
+    code = cli.main(["evaluate", "--dataset", "project", "--data-dir", str(project_dir),
+                     "--base", "NBC,SVM,ANN", "--out", str(out), "--quiet", "--cache-dir",
+                     "none", "--jobs", "1"])
+    assert code == 0
+    results = json.loads((out / "results.json").read_text())
+    assert set(results["methods"]) == {"NBC", "SVM", "ANN", "AV", "DBMM"}   # sorted keys
+    assert results["parameters"]["base"] == ["NBC", "SVM", "ANN"]
+    assert results["parameters"]["smooth_span"] == 11          # thesis features: smoothed
+    assert results["timing"]["worker_cpu_s"] > 0
+    assert "| ANN |" in capsys.readouterr().out
+    assert cli.main(["evaluate", "--dataset", "project", "--data-dir", str(project_dir),
+                     "--base", "NBC,SVM,ANN", "--methods", "kNN", "--out", str(out),
+                     "--quiet"]) == 1
+    assert "kNN" in capsys.readouterr().err
+
+
+def test_feature_sets_and_base_are_choices(capsys):
+    from assisted_living.features import FEATURE_SETS
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["evaluate", "--help"])
+    assert exc.value.code == 0
+    out = " ".join(capsys.readouterr().out.split())
+    assert "{" + ",".join(FEATURE_SETS) + "}" in out
+    assert "default: 11 for the thesis's feature sets" in out and "NBC,SVM,ANN" in out
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["train", "--dataset", "project", "--out", "x", "--feature-set", "nonsense"])
+    assert exc.value.code == 2
+    assert cli.main(["train", "--dataset", "project", "--out", "x", "--base", "NBC,RF"]) == 1
+    assert "--base" in capsys.readouterr().err

@@ -8,8 +8,9 @@ from sklearn.datasets import make_classification
 from sklearn.naive_bayes import GaussianNB
 from sklearn.neighbors import KNeighborsClassifier
 
-from assisted_living.dbmm import (AverageEnsemble, DBMMEnsemble, DBMMFilter, entropy_weights,
-                                  make_base_classifier, platt_fit, posterior_entropy,
+from assisted_living.dbmm import (PAPER_BASE, AverageEnsemble, DBMMEnsemble, DBMMFilter,
+                                  NeuralNetClassifier, entropy_weights, make_base_classifier,
+                                  out_of_fold_scores, platt_fit, posterior_entropy,
                                   training_folds)
 
 
@@ -37,8 +38,10 @@ def test_factory_builds_the_thesis_classifiers():
     assert isinstance(svm, CalibratedClassifierCV) and svm.ensemble is False
     assert svm.estimator.kernel == "linear" and svm.estimator.C == 1.0
     assert isinstance(make_base_classifier("NBC", calibrate=True), CalibratedClassifierCV)
+    ann = make_base_classifier("ANN", random_state=3)
+    assert isinstance(ann, NeuralNetClassifier) and ann.hidden_units == 40 and ann.random_state == 3
     with pytest.raises(ValueError):
-        make_base_classifier("ANN")
+        make_base_classifier("RF")
 
 
 def test_no_deprecation_warning_when_fitting(data):
@@ -246,3 +249,105 @@ def test_member_subset_for_the_online_robot(fitted, data):
     np.testing.assert_allclose(f.initial_weights, ens.weights_[idx] / ens.weights_[idx].sum())
     with pytest.raises(ValueError):
         ens.member_indices(["ANN"])
+
+
+# ------------------------------------------------------------------ the ANN (paper)
+@pytest.fixture(scope="module")
+def paper_data():
+    """Noisy labels, so that the network can overfit its training groups."""
+    x, y = make_classification(n_samples=600, n_features=12, n_informative=6, n_classes=3,
+                               n_clusters_per_class=1, flip_y=0.3, random_state=0)
+    return x, np.array(["sit", "stand", "walk"])[y], np.arange(len(y)) // 30
+
+
+@pytest.fixture(scope="module")
+def paper_fitted(paper_data):
+    x, y, g = paper_data
+    return DBMMEnsemble(base=PAPER_BASE, random_state=1).fit(x, y, groups=g)
+
+
+def test_ann_member_reproduces_mlp_predict_proba(paper_data, paper_fitted):
+    """The ANN member's arrays (tanh hidden layer, softmax output) compute exactly what the
+    fitted MLPClassifier computes, batch and per row, for several classes and for two."""
+    x, y, g = paper_data
+    ens = paper_fitted
+    i = ens.base_names_.index("ANN")
+    net = ens.estimators_[i].network_
+    assert net.hidden_layer_sizes == (40,) and net.activation == "tanh"
+    assert net.out_activation_ == "softmax"
+    ours = ens.members_[i].scores(x[:300])                  # before the Platt sigmoids
+    np.testing.assert_allclose(ours, net.predict_proba(x[:300]), rtol=0, atol=1e-12)
+    rows = np.stack([ens.base_predict_proba_row(r)[i] for r in x[:20]])
+    np.testing.assert_allclose(rows, ens.base_predict_proba(x[:20])[i], rtol=0, atol=1e-12)
+    two = np.isin(y, ["sit", "walk"]) & (g < 10)
+    binary = DBMMEnsemble(base=("ANN",), calibrate=False).fit(x[two], y[two], groups=g[two])
+    net = binary.estimators_[0].network_
+    assert net.out_activation_ == "logistic"
+    np.testing.assert_allclose(binary.base_predict_proba(x[:100])[0], net.predict_proba(x[:100]),
+                               rtol=0, atol=1e-12)
+
+
+def test_ann_early_stopping_validates_on_held_out_training_groups_only(monkeypatch):
+    """Spy on what the network trains on and what it is validated on: the validation rows
+    are whole groups of the training data, none of whose groups it ever trains on; the
+    weights kept are those of the best validation epoch."""
+    from sklearn.neural_network import MLPClassifier
+    rng = np.random.default_rng(5)
+    n = 600
+    groups = np.arange(n) // 40                            # 15 groups ("subjects")
+    y = rng.integers(0, 3, size=n)
+    x = np.column_stack([np.arange(n), y[:, None] + rng.normal(scale=0.8, size=(n, 4))])
+    trained_ids, scored_ids = set(), set()
+    fit, proba = MLPClassifier.partial_fit, MLPClassifier.predict_proba
+
+    def spy_fit(self, X, *args, **kwargs):
+        trained_ids.update(X[:, 0].astype(int).tolist())
+        return fit(self, X, *args, **kwargs)
+
+    def spy_proba(self, X):
+        scored_ids.update(X[:, 0].astype(int).tolist())
+        return proba(self, X)
+
+    monkeypatch.setattr(MLPClassifier, "partial_fit", spy_fit)
+    monkeypatch.setattr(MLPClassifier, "predict_proba", spy_proba)
+    training = groups < 10                                 # groups 10-14: the "test" data
+    ann = NeuralNetClassifier(max_epochs=30, random_state=2).fit(x[training], y[training],
+                                                                 groups=groups[training])
+    val_groups = set(groups[training][ann.validation_rows_].tolist())
+    assert len(val_groups) == 2                            # 20% of 10 groups
+    assert scored_ids == set(np.flatnonzero(np.isin(groups, sorted(val_groups))).tolist())
+    assert not {int(groups[i]) for i in trained_ids} & val_groups
+    assert {int(groups[i]) for i in trained_ids} | val_groups == set(range(10))
+    assert 1 <= ann.best_epoch_ <= len(ann.validation_score_) <= 30
+    assert ann.validation_score_[ann.best_epoch_ - 1] == ann.validation_score_.max()
+    monkeypatch.undo()
+    again = NeuralNetClassifier(max_epochs=30, random_state=2).fit(x[training], y[training],
+                                                                   groups=groups[training])
+    np.testing.assert_array_equal(again.predict_proba(x[:50]), ann.predict_proba(x[:50]))
+
+
+def test_given_out_of_fold_scores_equal_the_computed_ones(paper_data, paper_fitted):
+    x, y, g = paper_data
+    y_idx = np.unique(y, return_inverse=True)[1]
+    oof = out_of_fold_scores(PAPER_BASE, x, y_idx, 3, training_folds(y_idx, g, 5), g,
+                             random_state=1)
+    own = paper_fitted
+    given = DBMMEnsemble(base=PAPER_BASE, random_state=1).fit(x, y, groups=g, out_of_fold=oof)
+    np.testing.assert_array_equal(given.weights_, own.weights_)
+    np.testing.assert_array_equal(given.base_predict_proba(x[:100]), own.base_predict_proba(x[:100]))
+    with pytest.raises(ValueError, match="out_of_fold"):
+        DBMMEnsemble(base=PAPER_BASE).fit(x, y, groups=g, out_of_fold=oof[:2])
+
+
+def test_ann_state_round_trip_without_pickle(paper_data, paper_fitted, tmp_path):
+    x = paper_data[0]
+    ens = paper_fitted
+    params, arrays = ens.get_state()
+    assert params["base"] == ["NBC", "SVM", "ANN"]
+    np.savez(tmp_path / "m.npz", **arrays)
+    with np.load(tmp_path / "m.npz", allow_pickle=False) as loaded:
+        again = DBMMEnsemble.from_state(params, dict(loaded))
+    np.testing.assert_array_equal(again.base_predict_proba(x[:50]), ens.base_predict_proba(x[:50]))
+    broken = {k: v for k, v in arrays.items() if k != "member2.w_out"}
+    with pytest.raises(KeyError):
+        DBMMEnsemble.from_state(params, broken)

@@ -320,3 +320,86 @@ def test_default_model_report_tables(tmp_path, risk_model, capsys):
     with pytest.raises(SystemExit) as usage:  # the folder is required
         cli.main(["report", "default-model"])
     assert usage.value.code == 2
+
+
+# ------------------------------------------------ base set, shared fits, table I
+def _signal_features(seqs, seed=0):
+    """Per-frame features: the class plus noise, and a per-subject offset (what makes a
+    new subject harder), 8 columns; fast to fit, unlike real skeleton features."""
+    rng = np.random.default_rng(seed)
+    classes = sorted({s.activity for s in seqs})
+    offsets = {s: rng.normal(scale=0.5, size=8) for s in sorted({q.subject for q in seqs})}
+    return [classes.index(s.activity) + offsets[s.subject]
+            + rng.normal(scale=0.9, size=(len(s), 8)) for s in seqs]
+
+
+def test_shared_fits_give_exactly_the_unshared_results():
+    """Each calibration subject set fitted once for all splits gives the same numbers as
+    fitting it inside every split, in one process or two."""
+    seqs = synthetic_dataset(subjects=4, per=1, n_frames=40)
+    feats = _signal_features(seqs)
+    kwargs = dict(protocol="cross-subject-all", base=("NBC", "SVM", "ANN"), progress=False)
+    shared = evaluation.cross_validate(seqs, feats, n_jobs=2, **kwargs)
+    alone = evaluation.cross_validate(seqs, feats, share_fits=False, n_jobs=1, **kwargs)
+    assert shared.folds == alone.folds == 6                 # C(4, 2) splits
+    # 2 training subjects -> 2 calibration folds of 1 subject: 4 distinct sets, not 12 fits
+    assert shared.timing["shared_fits"] == 4 and shared.timing["unshared_fits"] == 0
+    assert alone.timing["shared_fits"] == 0 and alone.timing["unshared_fits"] == 12
+    assert shared.per_fold == alone.per_fold
+    # the initial weights come straight from the calibration folds' scores (eq. 2.24-2.25)
+    assert len(shared.initial_weights) == 6
+    assert shared.initial_weights == alone.initial_weights
+    for m in ("NBC", "SVM", "ANN", "AV", "DBMM"):
+        for key in ("accuracy", "accuracy_std", "sequence_accuracy", "pooled_accuracy"):
+            assert shared.methods[m][key] == alone.methods[m][key], (m, key)
+        np.testing.assert_array_equal(shared.methods[m]["confusion"], alone.methods[m]["confusion"])
+
+
+def test_paper_base_set_end_to_end_and_ann_validates_on_training_subjects(monkeypatch):
+    """cross_validate with NBC, SVM, ANN reports those methods; every ANN fit sees only
+    its fold's training subjects and validates on whole subjects it does not train on."""
+    from assisted_living import dbmm
+    seqs = synthetic_dataset(subjects=4, per=1, n_frames=40)
+    feats = _signal_features(seqs, seed=1)
+    calls = []
+    fit = dbmm.NeuralNetClassifier.fit
+
+    def spy(self, X, y, groups=None):
+        out = fit(self, X, y, groups)
+        val = set(np.asarray(groups)[self.validation_rows_].tolist())
+        calls.append((set(np.asarray(groups).tolist()), val))
+        return out
+
+    monkeypatch.setattr(dbmm.NeuralNetClassifier, "fit", spy)
+    cv = evaluation.cross_validate(seqs, feats, "new-person", base=dbmm.PAPER_BASE,
+                                   progress=False)
+    assert cv.base == ["NBC", "SVM", "ANN"]
+    assert list(cv.methods) == ["NBC", "SVM", "ANN", "AV", "DBMM"]
+    assert cv.methods["DBMM"]["frames"] == 12 * 40
+    # the C(4, 2) = 6 two-subject calibration sets (each shared by 2 folds) + 4 final fits
+    assert len(calls) == 10
+    assert sum(len(subjects) == 2 for subjects, _ in calls) == 6
+    for subjects, validation in calls:
+        assert len(subjects) in (2, 3)                      # never the fold's test subject
+        assert len(validation) == 1 and validation < subjects
+    with pytest.raises(ValueError, match="kNN"):
+        evaluation.cross_validate(seqs, feats, "new-person", base=dbmm.PAPER_BASE,
+                                  methods=["kNN", "DBMM"], progress=False)
+
+
+def test_split_table_is_the_papers_table_one():
+    per_set = {name: {m: {"accuracy": acc + d, "accuracy_std": 0.01, "sequence_accuracy": 0.5}
+                      for m, d in (("NBC", 0.0), ("DBMM", 0.1))}
+               for name, acc in (("AS1", 0.8), ("AS2", 0.6))}
+    table = report.split_table(per_set, ["NBC", "DBMM"], "table I")
+    assert list(table["rows"]) == ["AS1", "AS2", "mean"]
+    assert table["rows"]["mean"]["DBMM"]["accuracy"] == pytest.approx(0.8)
+    assert table["rows"]["mean"]["NBC"]["accuracy"] == pytest.approx(0.7)
+    assert "| AS1 | 80.00 ± 1.00 / 50.00 | 90.00 ± 1.00 / 50.00 |" in table["markdown"]
+    assert "| **mean** | 70.00 ± 1.00 / 50.00 | 80.00 ± 1.00 / 50.00 |" in table["markdown"]
+
+
+def test_offline_smoothing_follows_the_feature_set():
+    assert evaluation.default_smooth_span("thesis") == 11
+    assert evaluation.default_smooth_span("extended") == 11
+    assert evaluation.default_smooth_span("roman2015") == 1     # the paper does not smooth

@@ -1,11 +1,13 @@
 """Cross-validation of the base classifiers, AV and the DBMM: thesis chapter 5.1.
 
 Features of every sequence (eq. 3.4-3.7, computed once per sequence and cached), the
-moving average of eq. 3.8 per sequence (offline data only), then in every fold a min-max
-normaliser (eq. 3.9) and the base classifiers fitted on the training sequences only. One
-fit of the base classifiers per fold serves all five methods:
+moving average of eq. 3.8 per sequence (offline data only, thesis features:
+:func:`default_smooth_span`), then in every fold a min-max normaliser (eq. 3.9) and the
+base classifiers fitted on the training sequences only. The base set is a parameter
+(``base``: the thesis's NBC, SVM, kNN by default; the companion paper's NBC, SVM, ANN).
+One fit of the base classifiers per fold serves all methods:
 
-* ``NBC``, ``SVM``, ``kNN``: each base classifier's posterior, frame by frame;
+* each base classifier (``NBC``, ``SVM``, ``kNN``, ``ANN``): its posterior, frame by frame;
 * ``AV``: the plain average of the base posteriors;
 * ``DBMM``: the recursive filter (eq. 2.21-2.26) run over each test sequence from a
   uniform prior (reset at every sequence).
@@ -22,7 +24,14 @@ Protocols (``make_folds``):
   of 5.1.2, each leaving out one subject/trial file with its ~10 action segments;
 * ``cross-subject``: MSR-Action3D, odd subjects train, even subjects test (one fold);
 * ``cross-subject-all``: the 252 ways of training on 5 of the 10 subjects and testing on
-  the other 5; metrics are the mean over splits (``accuracy_std`` their spread).
+  the other 5 (companion paper, thesis appendix A, section V-A); metrics are the mean over
+  splits (``accuracy_std`` their spread).
+
+The calibration folds inside each training set fit on their own training groups with
+their own min-max (see :func:`cross_validate`), so a fit is shared by every split that
+repeats its subject set. Before this, they used the whole training set's min-max, which
+let the held-out calibration subject set the range it was scored in (never clipped, unlike
+test data) and tied each fit to its split.
 """
 import hashlib
 import itertools
@@ -33,13 +42,16 @@ from typing import Dict, List, Mapping, Optional, Sequence as SequenceType, Tupl
 
 import numpy as np
 
+from ..dbmm import BASE_CLASSIFIERS, THESIS_BASE
 from ..features import FeatureExtractor
 from ..preprocessing import MinMaxNormalizer, moving_average
 from ..sequence_io import Sequence
 from .metrics import compute_metrics
 
-METHODS = ("NBC", "SVM", "kNN", "AV", "DBMM")
-BASE_METHODS = ("NBC", "SVM", "kNN")
+BASE_METHODS = THESIS_BASE
+"""The default base classifiers (the thesis's)."""
+METHODS = BASE_METHODS + ("AV", "DBMM")
+"""The default methods: the thesis's base classifiers, AV and the DBMM."""
 PROTOCOLS = ("new-person", "loso", "cross-subject", "cross-subject-all")
 DEFAULT_PROTOCOL = {"cad60": "new-person", "project": "new-person", "utkinect": "loso",
                     "florence3d": "new-person",
@@ -76,6 +88,19 @@ def parse_label_map(text: Optional[str]) -> Dict[str, str]:
 # --------------------------------------------------------------------------------------
 # Features, cached per sequence
 
+THESIS_SMOOTH_SPAN = 11
+"""The span of the thesis's offline moving average (eq. 3.8, N = 5, section 3.2)."""
+SMOOTHED_FEATURE_SETS = ("thesis", "extended")
+
+
+def default_smooth_span(feature_set: str) -> int:
+    """Eq. 3.8's span for offline features of ``feature_set``: 11 for the thesis's sets
+    (section 3.2: N = 5 neighbours on either side, span 2N + 1), 1 (off) for any other:
+    the companion paper's pre-processing (thesis appendix A, end of section IV) is the
+    min-max normalisation alone, with no moving average."""
+    return THESIS_SMOOTH_SPAN if feature_set in SMOOTHED_FEATURE_SETS else 1
+
+
 @dataclass(frozen=True)
 class FeatureConfig:
     """How features are made offline: extractor parameters and the smoothing span."""
@@ -90,10 +115,22 @@ class FeatureConfig:
 
 
 def _features_code_digest() -> str:
+    """A digest of the source of the feature code: features.py, preprocessing.py and the
+    package's modules they use (e.g. spatiotemporal_features.py, skeleton.py)."""
+    import sys
+    import types
     from .. import features, preprocessing
-    digest = hashlib.sha1()
+    package = features.__name__.rpartition(".")[0]
+    modules = {features.__name__: features, preprocessing.__name__: preprocessing}
     for module in (features, preprocessing):
-        with open(module.__file__, "rb") as f:
+        for value in vars(module).values():
+            name = value.__name__ if isinstance(value, types.ModuleType) else \
+                getattr(value, "__module__", None)
+            if isinstance(name, str) and name.startswith(package + ".") and name in sys.modules:
+                modules[name] = sys.modules[name]
+    digest = hashlib.sha1()
+    for name in sorted(modules):
+        with open(modules[name].__file__, "rb") as f:
             digest.update(f.read())
     return digest.hexdigest()[:16]
 
@@ -222,23 +259,108 @@ def make_folds(sequences: SequenceType[Sequence], protocol: str,
 # --------------------------------------------------------------------------------------
 # One fold
 
-def _fit_predict_fold(train_feats, train_labels, train_groups, test_feats, classes, methods,
-                      calibrate, memory) -> Dict[str, List[Tuple[np.ndarray, int]]]:
-    """Fit on the training frames, predict each test sequence.
+@dataclass
+class _Frames:
+    """The labelled frames of every sequence, concatenated: the rows the folds train on."""
 
-    ``train_groups`` (one id per training sequence) keeps the calibration folds inside the
-    training data from splitting a sequence (or recording). Returns method -> [(frame
-    class indices (T,), sequence class index[, majority class index])] per test sequence:
+    x: np.ndarray            # (N, F) raw features (before eq. 3.9)
+    y: np.ndarray            # (N,) index into ``classes``
+    group: np.ndarray        # (N,) calibration unit (subject or recording) of each row
+    rows: List[np.ndarray]   # global row indices of each sequence's labelled frames
+
+
+def _subject_set_scores(frames: _Frames, key: Tuple[int, ...], score_groups, base, n_classes,
+                        random_state) -> Tuple[Dict[int, np.ndarray], float]:
+    """Fit the base classifiers on the frames of the groups ``key`` alone, min-max
+    normalised with their own range (eq. 3.9, as the test data are), and return their raw
+    scores on the frames of each group of ``score_groups``: {group: (n_base, n_g, C)}, and
+    the CPU seconds spent. A function of ``key`` alone, so one fit serves every split whose
+    training set contains these groups."""
+    import time
+    from ..dbmm import fit_raw_estimator, raw_scores
+    started = time.process_time()
+    train = np.flatnonzero(np.isin(frames.group, key))
+    normalizer = MinMaxNormalizer().fit(frames.x[train])
+    x_train = normalizer.transform(frames.x[train])
+    estimators = [fit_raw_estimator(name, x_train, frames.y[train], frames.group[train],
+                                    None, random_state) for name in base]
+    out = {}
+    for g in score_groups:
+        rows = np.flatnonzero(frames.group == g)
+        x = normalizer.transform(frames.x[rows])
+        out[int(g)] = np.stack([raw_scores(name, est, x, np.arange(n_classes))
+                                for name, est in zip(base, estimators)])
+    return out, time.process_time() - started
+
+
+def _inner_folds(frames: _Frames, outer_rows, cv) -> List[Tuple[Tuple[int, ...], Tuple[int, ...]]]:
+    """The calibration folds inside an outer training set (``training_folds``, grouped by
+    calibration unit) as (training groups, held-out groups); empty when a fold is not made
+    of whole groups (fewer than two groups: folds over frames)."""
+    from ..dbmm import training_folds
+    groups = frames.group[outer_rows]
+    folds = training_folds(frames.y[outer_rows], groups, cv)
+    out = []
+    for train, test in folds:
+        train_groups = tuple(sorted(set(groups[train].tolist())))
+        test_groups = tuple(sorted(set(groups[test].tolist())))
+        if set(train_groups) & set(test_groups):
+            return []
+        out.append((train_groups, test_groups))
+    return out
+
+
+def _assemble_out_of_fold(frames: _Frames, outer_rows, inner, scores, n_base, n_classes):
+    """(n_base, N_outer, C) raw out-of-fold scores of an outer training set from the
+    subject-set scores ``scores[training groups][held-out group]``."""
+    oof = np.zeros((n_base, len(outer_rows), n_classes))
+    groups = frames.group[outer_rows]
+    for train_groups, test_groups in inner:
+        for g in test_groups:
+            oof[:, groups == g] = scores[train_groups][g]
+    return oof
+
+
+def _fit_predict_fold(frames: _Frames, train_seqs, test_feats, classes, methods, base,
+                      calibrate, memory, cv, random_state, shared=None):
+    """Fit on the labelled frames of ``train_seqs``, predict each test sequence.
+
+    The calibration folds inside the training data (``training_folds`` by calibration
+    unit, so they never split a sequence or recording) fit the base classifiers on their
+    own training groups, normalised with those groups' own min-max. ``shared``
+    ({training groups: {held-out group: scores}}) holds those fits' scores when computed
+    once for all splits; missing ones are fitted here (the same function, the same
+    numbers). Returns (method -> [(frame class indices (T,), sequence class index[,
+    majority class index])] per test sequence, CPU seconds and number of the inner fits
+    done here, the DBMM's initial weights);
     DBMM's sequence class is its final posterior's, and it adds the majority of its frames.
     """
     from ..dbmm import DBMMEnsemble
-    x_train = np.concatenate(train_feats)
-    y_train = np.concatenate(train_labels)
-    groups = np.concatenate([np.full(len(f), g) for f, g in zip(train_feats, train_groups)])
-    normalizer = MinMaxNormalizer().fit(x_train)
-    ensemble = DBMMEnsemble(base=BASE_METHODS, calibrate=calibrate, memory=memory)
-    ensemble.fit(normalizer.transform(x_train), np.asarray(classes, dtype=object)[y_train],
-                 groups=groups)
+    outer_rows = np.concatenate([frames.rows[i] for i in train_seqs])
+    x_raw = frames.x[outer_rows]
+    y_names = np.asarray(classes, dtype=object)[frames.y[outer_rows]]
+    groups = frames.group[outer_rows]
+    normalizer = MinMaxNormalizer().fit(x_raw)
+    ensemble = DBMMEnsemble(base=base, calibrate=calibrate, memory=memory, cv=cv,
+                            random_state=random_state)
+    fitted = sorted(set(y_names.tolist()))
+    columns = np.array([list(classes).index(c) for c in fitted])
+    inner = _inner_folds(frames, outer_rows, cv)
+    inner_cpu, inner_fits = 0.0, 0
+    out_of_fold = None
+    if inner:
+        scores = dict(shared or {})
+        for train_groups, test_groups in inner:
+            missing = [g for g in test_groups if g not in scores.get(train_groups, {})]
+            if missing:
+                computed, cpu = _subject_set_scores(frames, train_groups, missing, base,
+                                                    len(classes), random_state)
+                scores[train_groups] = {**scores.get(train_groups, {}), **computed}
+                inner_cpu += cpu
+                inner_fits += 1
+        out_of_fold = _assemble_out_of_fold(frames, outer_rows, inner, scores, len(base),
+                                            len(classes))[:, :, columns]
+    ensemble.fit(normalizer.transform(x_raw), y_names, groups=groups, out_of_fold=out_of_fold)
     order = _class_order(ensemble.classes_, classes)
     lengths = [len(f) for f in test_feats]
     raw = ensemble.base_predict_proba(normalizer.transform(np.concatenate(test_feats)))
@@ -249,7 +371,7 @@ def _fit_predict_fold(train_feats, train_labels, train_groups, test_feats, class
         seq_raw = raw[:, start:start + length]
         start += length
         probas = seq_raw[:, :, order]  # columns in the order of ``classes``
-        for i, name in enumerate(BASE_METHODS):
+        for i, name in enumerate(base):
             if name in methods:
                 out[name].append(_frames_and_majority(probas[i]))
         if "AV" in methods:
@@ -257,10 +379,23 @@ def _fit_predict_fold(train_feats, train_labels, train_groups, test_feats, class
         if dbmm_filter is not None:
             dbmm_filter.reset()
             posterior = dbmm_filter.filter_sequence(seq_raw)[:, order]
-            frames = posterior.argmax(axis=1)
-            out["DBMM"].append((frames, int(posterior[-1].argmax()),
-                                int(np.bincount(frames, minlength=posterior.shape[1]).argmax())))
-    return out
+            frames_pred = posterior.argmax(axis=1)
+            out["DBMM"].append((frames_pred, int(posterior[-1].argmax()),
+                                int(np.bincount(frames_pred, minlength=posterior.shape[1]).argmax())))
+    return out, inner_cpu, inner_fits, ensemble.weights_
+
+
+def _fold_job(frames, fold, train, test, test_feats, classes, methods, base, calibrate, memory,
+              cv, random_state, shared):
+    import time
+    started = time.process_time()
+    if not test:
+        return fold, test, None, None, (0.0, 0.0, 0)
+    predictions, inner_cpu, inner_fits, weights = _fit_predict_fold(
+        frames, train, test_feats, classes, methods, base, calibrate, memory, cv, random_state,
+        shared)
+    return fold, test, predictions, weights, (time.process_time() - started - inner_cpu,
+                                              inner_cpu, inner_fits)
 
 
 def _class_order(fitted_classes, classes) -> np.ndarray:
@@ -286,6 +421,10 @@ class CrossValidationResult:
     methods: Dict[str, Dict[str, object]]
     folds: int
     per_fold: Dict[str, List[float]] = field(default_factory=dict)
+    base: List[str] = field(default_factory=lambda: list(THESIS_BASE))
+    timing: Dict[str, float] = field(default_factory=dict)
+    initial_weights: List[List[float]] = field(default_factory=list)
+    """The DBMM's initial weights (eq. 2.25, in ``base`` order) of each fold with a test."""
 
 
 def _label_indices(sequences, classes) -> List[np.ndarray]:
@@ -294,21 +433,50 @@ def _label_indices(sequences, classes) -> List[np.ndarray]:
 
 
 def cross_validate(sequences: SequenceType[Sequence], features: SequenceType[np.ndarray],
-                   protocol: str, methods: SequenceType[str] = METHODS, calibrate: bool = True,
-                   memory: int = 5, classes: Optional[SequenceType[str]] = None,
-                   n_jobs: int = 1, progress: bool = True,
-                   max_splits: Optional[int] = None) -> CrossValidationResult:
+                   protocol: str, methods: Optional[SequenceType[str]] = None,
+                   calibrate: bool = True, memory: int = 5,
+                   classes: Optional[SequenceType[str]] = None, n_jobs: int = 1,
+                   progress: bool = True, max_splits: Optional[int] = None,
+                   base: SequenceType[str] = THESIS_BASE, share_fits: bool = True,
+                   cv: int = 5, random_state: int = 0) -> CrossValidationResult:
     """Run ``protocol`` over ``sequences`` (frame labels ``seq.labels``) with their ``features``.
 
+    ``base``: the DBMM's base classifiers (default the thesis's NBC, SVM, kNN; the
+    companion paper's: ``dbmm.PAPER_BASE``). ``methods`` (default: ``base`` + AV + DBMM) is a
+    subset of those.
     Frames whose label is not in ``classes`` (default: every label present; classes absent
     from ``sequences`` are dropped, order kept) are left out of training and of the
     scores; a test sequence is still filtered over all its frames.
-    Folds run in ``n_jobs`` processes (joblib); results do not depend on ``n_jobs``.
+
+    Inside each training set, the ``cv`` calibration folds (Platt sigmoids and initial
+    weights, :mod:`..dbmm`) are grouped like the protocol: by subject, or by recording for
+    ``loso``. Each calibration fold fits the base classifiers on its own training groups,
+    min-max normalised with those groups' own range, as the test data are normalised with
+    the training set's; so a fold's fit depends on its set of groups alone. With
+    ``share_fits`` (default) each distinct set is fitted once and serves every split that
+    contains it: ``cross-subject-all`` trains on 5 of 10 subjects, its 252 x 5 calibration
+    fits are leave-one-subject-out on 4-subject sets, of which there are C(10, 4) = 210.
+    ``share_fits=False`` fits them inside every split: the same numbers, slower. (With
+    fewer than two groups the ensemble's own folds over frames serve, unshared.)
+    Folds (and shared fits) run in ``n_jobs`` processes (joblib); results do not depend
+    on ``n_jobs`` or on the order. ``timing`` of the result: ``shared_fits`` and
+    ``shared_fit_cpu_s`` (calibration-fold fits done once), ``unshared_fits`` and
+    ``unshared_fit_cpu_s`` (done inside a split), ``split_cpu_s`` (the rest of the splits:
+    final fits, Platt sigmoids, prediction, DBMM filter), ``wall_s``.
     """
+    import time
     from tqdm import tqdm
-    unknown = [m for m in methods if m not in METHODS]
+    started = time.time()
+    base = tuple(base)
+    unknown_base = [b for b in base if b not in BASE_CLASSIFIERS]
+    if unknown_base or not base:
+        raise ValueError(f"base must name some of {', '.join(BASE_CLASSIFIERS)}, got {list(base)}")
+    allowed = method_names(base)
+    methods = list(allowed if methods is None else methods)
+    unknown = [m for m in methods if m not in allowed]
     if unknown:
-        raise ValueError(f"unknown methods {unknown}; known: {', '.join(METHODS)}")
+        raise ValueError(f"unknown methods {unknown} for base {','.join(base)}; known: "
+                         f"{', '.join(allowed)}")
     present = {str(l) for s in sequences for l in s.labels}
     classes = sorted(present) if classes is None else [c for c in classes if c in present]
     labels = _label_indices(sequences, classes)
@@ -322,31 +490,57 @@ def cross_validate(sequences: SequenceType[Sequence], features: SequenceType[np.
             for i, s in enumerate(sequences)]
     names = sorted(set(unit))
     group = [names.index(u) for u in unit]
+    data = _frames(features, labels, group)
 
-    def job(fold: Fold):
-        train = [i for i in fold.train if (labels[i] >= 0).any()]
-        train_feats = [features[i][labels[i] >= 0] for i in train]
-        train_labels = [labels[i][labels[i] >= 0] for i in train]
-        test = [i for i in fold.test if (labels[i] >= 0).any()]
-        if not test:
-            return fold, test, None
-        return fold, test, _fit_predict_fold(train_feats, train_labels, [group[i] for i in train],
-                                             [features[i] for i in test], classes, methods,
-                                             calibrate, memory)
+    sides, inner = [], []
+    for fold in folds:
+        train = [int(i) for i in fold.train if (labels[i] >= 0).any()]
+        test = [int(i) for i in fold.test if (labels[i] >= 0).any()]
+        sides.append((train, test))
+        inner.append(_inner_folds(data, np.concatenate([data.rows[i] for i in train]), cv)
+                     if share_fits and train and test else [])
+    # the subject (or recording) sets that several splits fit on, each fitted once
+    wanted: Dict[Tuple[int, ...], set] = {}
+    uses: Dict[Tuple[int, ...], int] = {}
+    for fold_inner in inner:
+        for train_groups, test_groups in fold_inner:
+            wanted.setdefault(train_groups, set()).update(test_groups)
+            uses[train_groups] = uses.get(train_groups, 0) + 1
+    keys = sorted(k for k in wanted if uses[k] > 1)
+    shared: Dict[Tuple[int, ...], Dict[int, np.ndarray]] = {}
+    timing = {"shared_fits": len(keys), "shared_fit_cpu_s": 0.0}
+    calls = ((_subject_set_scores, (data, k, sorted(wanted[k]), base, len(classes),
+                                    random_state)) for k in keys)
+    if keys:
+        fitted = tqdm(_run(calls, n_jobs), total=len(keys), desc="shared fits", unit="fit",
+                      disable=not progress, leave=False)
+        for (scores, cpu), k in zip(fitted, keys):   # the generator first: run it to its end
+            shared[k] = scores
+            timing["shared_fit_cpu_s"] += cpu
 
-    if n_jobs == 1:
-        results = (job(f) for f in folds)
-    else:
-        from joblib import Parallel, delayed
-        results = Parallel(n_jobs=n_jobs, return_as="generator")(delayed(job)(f) for f in folds)
+    def fold_call(index):
+        train, test = sides[index]
+        needed = {k: {g: shared[k][g] for g in held_out} for k, held_out in inner[index]
+                  if k in shared}
+        return _fold_job, (data, folds[index], train, test, [features[i] for i in test],
+                           classes, methods, base, calibrate, memory, cv, random_state, needed)
+
+    results = _run((fold_call(i) for i in range(len(folds))), n_jobs)
+    timing.update(split_cpu_s=0.0, unshared_fit_cpu_s=0.0, unshared_fits=0)
     pooled = {m: ([], [], [], []) for m in methods}
     seq_majority: Dict[str, List[bool]] = {m: [] for m in methods}
     per_fold: Dict[str, List[float]] = {m: [] for m in methods}
     per_fold_metrics: Dict[str, List[Dict[str, object]]] = {m: [] for m in methods}
-    for fold, test, predictions in tqdm(results, total=len(folds), desc=f"{protocol} folds",
-                                        unit="fold", disable=not progress, leave=False):
+    initial_weights: List[List[float]] = []
+    for fold, test, predictions, weights, (split_cpu, inner_cpu, inner_fits) in tqdm(
+            results, total=len(folds), desc=f"{protocol} folds", unit="fold",
+            disable=not progress, leave=False):
+        timing["split_cpu_s"] += split_cpu
+        timing["unshared_fit_cpu_s"] += inner_cpu
+        timing["unshared_fits"] += inner_fits
         if predictions is None:
             continue
+        initial_weights.append([float(w) for w in weights])
         for m in methods:
             fold_true, fold_pred, fold_seq_true, fold_seq_pred = [], [], [], []
             for i, (frames, seq_pred, *majority) in zip(test, predictions[m]):
@@ -379,5 +573,37 @@ def cross_validate(sequences: SequenceType[Sequence], features: SequenceType[np.
         if seq_majority[m]:
             metrics["sequence_accuracy_majority"] = float(np.mean(seq_majority[m]))
         methods_out[m] = metrics
+    timing["wall_s"] = time.time() - started
     return CrossValidationResult(classes=classes, methods=methods_out, folds=len(folds),
-                                 per_fold=per_fold)
+                                 per_fold=per_fold, base=list(base), timing=timing,
+                                 initial_weights=initial_weights)
+
+
+def method_names(base: SequenceType[str] = THESIS_BASE) -> Tuple[str, ...]:
+    """The methods a cross-validation with base classifiers ``base`` reports: each base
+    classifier, AV and the DBMM."""
+    return tuple(base) + ("AV", "DBMM")
+
+
+def _frames(features, labels, group) -> _Frames:
+    rows, start, xs, ys, gs = [], 0, [], [], []
+    for feats, lab, g in zip(features, labels, group):
+        keep = lab >= 0
+        n = int(keep.sum())
+        rows.append(np.arange(start, start + n))
+        start += n
+        xs.append(np.asarray(feats)[keep])
+        ys.append(lab[keep])
+        gs.append(np.full(n, g))
+    width = np.asarray(features[0]).shape[1] if len(features) else 0
+    return _Frames(x=np.concatenate(xs) if xs else np.zeros((0, width)),
+                   y=np.concatenate(ys).astype(int) if ys else np.zeros(0, int),
+                   group=np.concatenate(gs).astype(int) if gs else np.zeros(0, int), rows=rows)
+
+
+def _run(calls, n_jobs):
+    """Results of ``calls`` in order, in this process or in ``n_jobs`` joblib processes."""
+    if n_jobs == 1:
+        return (function(*args) for function, args in calls)
+    from joblib import Parallel, delayed
+    return Parallel(n_jobs=n_jobs, return_as="generator")(delayed(f)(*a) for f, a in calls)

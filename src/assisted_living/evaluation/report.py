@@ -3,7 +3,7 @@ report of a model's figures (:func:`default_model_report`, ``assisted-living rep
 default-model``)."""
 import json
 import pathlib
-from typing import Iterable, Mapping, Optional, Tuple
+from typing import Dict, Iterable, Mapping, Optional, Tuple
 
 import numpy as np
 
@@ -83,6 +83,38 @@ def markdown_table(methods: Mapping[str, Mapping[str, object]], title: str = "")
         lines.append(f"| {name} | {percent(m.get('accuracy'))} | {percent(m.get('precision'))} | "
                      f"{percent(m.get('recall'))} | {percent(m.get('sequence_accuracy'))} |")
     return "\n".join(lines)
+
+
+def split_table(per_set: Mapping[str, Mapping[str, Mapping[str, object]]],
+                methods: Iterable[str], title: str = "") -> Dict[str, object]:
+    """The companion paper's table I (thesis appendix A): per action set, each method's
+    mean frame accuracy over the splits, ± its standard deviation over the splits, and
+    the mean sequence accuracy; a last row with the mean over the sets.
+
+    ``per_set``: set name -> method -> the metrics of ``cross_validate`` (with
+    ``accuracy``, ``accuracy_std`` and ``sequence_accuracy``, as ``cross-subject-all``
+    gives them). Returns ``{"columns", "rows", "markdown"}``: rows maps each set and
+    "mean" to method -> {accuracy, accuracy_std, sequence_accuracy} (the mean row's std
+    is the mean of the sets' stds)."""
+    methods = list(methods)
+    rows: Dict[str, Dict[str, Dict[str, float]]] = {}
+    for name, metrics in per_set.items():
+        rows[name] = {m: {k: float(metrics[m].get(k, float("nan")))
+                          for k in ("accuracy", "accuracy_std", "sequence_accuracy")}
+                      for m in methods}
+    if rows:
+        rows["mean"] = {m: {k: float(np.mean([rows[n][m][k] for n in per_set]))
+                            for k in ("accuracy", "accuracy_std", "sequence_accuracy")}
+                        for m in methods}
+    lines = [f"**{title}**", ""] if title else []
+    lines += ["| action set | " + " | ".join(methods) + " |", "|---|" + "---|" * len(methods)]
+    for name, cells in rows.items():
+        label = "**mean**" if name == "mean" else name
+        lines.append(f"| {label} | " + " | ".join(
+            f"{100 * c['accuracy']:.2f} ± {100 * c['accuracy_std']:.2f} / "
+            f"{100 * c['sequence_accuracy']:.2f}" for c in (cells[m] for m in methods)) + " |")
+    lines += ["", "frame accuracy mean ± std over the splits / mean sequence accuracy (%)"]
+    return {"columns": methods, "rows": rows, "markdown": "\n".join(lines)}
 
 
 def confusion_markdown(confusion, classes, digits: int = 1) -> str:
