@@ -22,3 +22,16 @@ sides: as_published                # swapped: publish the person's left joints a
 joint_frames: {}
 frame_prefix: ""
 default_user_frames: false         # also send the first user's joints without _<uid> (later master)
+# Tracker faults (TrackerFaults in assisted_living/mock/fake_tracker.py), for the fault tests;
+# times are tracker seconds, as above. Each list holds the start times of its fault.
+flap_rate: 0.0                     # Hz of tracked <-> lost toggles (2.0: 0.5 s tracked, 0.5 s lost); 0: off
+flap_start: 0.0                    # s, when the flapping starts
+jump_at: []                        # s; from each, jump_frames ticks have every joint moved by jump_offset
+jump_frames: 1
+jump_offset: [0.0, 0.0, -2.0]      # m, sensor frame (a 2 m glitch towards the floor)
+upper_body_at: []                  # s; from each, upper_body_frames ticks send only head to hands
+upper_body_frames: 1
+stamp_shift_at: []                 # s; from each, stamp_shift_frames ticks are stamped stamp_shift off
+stamp_shift_frames: 1
+stamp_shift: 0.0                   # s added to those stamps (-10: in the past, 10: in the future)
+max_range: 0.0                     # m; a user whose torso is farther from the sensor is not sent; 0: no limit

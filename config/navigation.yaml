@@ -17,4 +17,4 @@ search:                       # once the person is lost (tracking_state LOST), i
   start_after: 0.5            # s lost before the search starts (a tracker flap is not a loss)
   turn_timeout: 2.0           # s each search turn has (turning, then NiTE's pick-up) before the next one
   look_around_turns: 7        # look_around: this many turns in place, 51 deg each (< the Kinect's 57 deg: no blind sector)
-  prediction_max_age: 2.0     # s: an older follower/predicted_person at the loss is not used
+  prediction_max_age: 2.0     # s (> 0): an older follower/predicted_person at the loss is not used

@@ -36,13 +36,24 @@ unknown_activity:
   action: monitor
   risk_action: ask_for_help
 
+# The help dialogue (docs/reaction.md, "A "no" alone never ends a fall"): a yes or silence
+# calls for help; a "no" is asked again, and the dialogue ends without help only after a
+# second "no" AND an upright decision from frames after the fall, within get_up_timeout.
 ask_for_help:
   question: "Do you need help?"
   answer_timeout: 10.0        # s of listening after the question; silence -> call for help
   yes_text: "I am calling for help."
-  no_text: "OK, I will keep monitoring."
+  no_text: "OK, I will keep monitoring."   # said when the dialogue ends without help
   no_answer_text: "I did not hear an answer. I am calling for help."
-  ask_again_after: 20.0       # s after a "no" during which a new fall decision is not asked again
+  # After the first "no". Worded so that "yes" still means help and "no" still means no help
+  # ("Are you sure you are all right?" would swap them).
+  confirm_question: "I want to be sure. Do you need help?"
+  confirm_timeout: 10.0       # s of listening after confirm_question; silence -> call for help
+  get_up_text: "OK. I will call for help if I do not see you get up."  # a second "no", not seen up yet
+  get_up_timeout: 30.0        # s from the fall decision; not seen up by then -> help, whatever was said
+  not_up_text: "I cannot see you get up. I am calling for help."
+  # Decisions that show the person up; only one decided from frames after the fall counts.
+  upright_activities: [walking, standing still, sitting down, working on computer, talking on the phone]
 
 following:
   start_text: "OK, I will follow you."
@@ -56,14 +67,15 @@ following:
   require_tracked_person: true  # "follow me" with nobody tracked is refused
 
 # Recogniser phrases (normalised: lower case, letters, apostrophes, single spaces) -> meaning.
-# Exact matches only; "no" both answers the help question and stops following. The
-# recogniser can only say phrases of config/vocabulary/thesis.yaml ("stop" is not one).
+# Exact matches only; "no" both answers the help question and stops following. Every phrase
+# must be one of the recogniser's grammar (config/vocabulary/thesis.yaml): the node checks
+# it at start and exits on a phrase the recogniser can never say.
 phrases:
   "yes": ["yes", "help", "please help me", "help me", "please help", "yes please",
         "yes help", "yes help me", "yes please help me"]
   "no": ["no"]
   follow: ["follow me", "please follow me"]
-  stop_following: ["no", "stop"]
+  stop_following: ["no"]
 
 speech:
   timeout: 10.0               # s after which an utterance with no end reported counts as said

@@ -7,16 +7,20 @@
   <arg name="output" default="screen"/>
   <arg name="compute_machine" default="" doc="a &lt;machine&gt; name for classifica and reaction (launch/machines.example.launch); '' = this computer"/>
 
-  <node pkg="assisted_living" type="tf_listener" name="tf_listener" output="$(arg output)" required="true">
+  <!-- Process supervision (docs/architecture.md, "Process faults"): every node here respawns
+       respawn_delay s after it dies; each restores what it needs at start (the latched
+       tracking_state, the model, the journal's open incidents). -->
+  <node pkg="assisted_living" type="tf_listener" name="tf_listener" output="$(arg output)"
+        respawn="true" respawn_delay="1">
     <rosparam command="load" file="$(find assisted_living)/config/tf_listener.yaml"/>
     <param name="sides" value="$(arg sides)"/>
   </node>
-  <node pkg="assisted_living" type="classifica" name="classifica" output="$(arg output)" required="true"
-        machine="$(arg compute_machine)">
+  <node pkg="assisted_living" type="classifica" name="classifica" output="$(arg output)"
+        respawn="true" respawn_delay="1" machine="$(arg compute_machine)">
     <rosparam command="load" file="$(find assisted_living)/config/classifica.yaml"/>
     <param name="model_dir" value="$(arg model_dir)"/>
   </node>
-  <node pkg="assisted_living" type="reaction" name="reaction" output="$(arg output)" respawn="true" respawn_delay="2"
+  <node pkg="assisted_living" type="reaction" name="reaction" output="$(arg output)" respawn="true" respawn_delay="1"
         machine="$(arg compute_machine)">
     <rosparam command="load" file="$(find assisted_living)/config/reaction.yaml"/>
     <param name="journal_path" value="$(arg journal_path)"/>

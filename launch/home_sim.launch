@@ -28,6 +28,9 @@
   <!-- After navigation.launch: the home's room and start override the mock base's defaults. -->
   <rosparam command="load" file="$(find assisted_living)/config/home.yaml"/>
 
+  <!-- home_sim is the world (the person and the Kinect), not part of the robot: it is required
+       and never respawns (a restart would replay the scenario from its start); every robot
+       node respawns (docs/architecture.md, "Process faults"). -->
   <node pkg="assisted_living" type="home_sim" name="home_sim" output="$(arg output)" required="true">
     <param if="$(eval scenario != '')" name="person/scenario_file" value="$(arg scenario)"/>
     <rosparam if="$(eval reply not in ('', 'silence'))" param="answers/replies" subst_value="true">["$(arg reply)"]</rosparam>
@@ -46,7 +49,9 @@
     <arg name="say_output_dir" value="$(arg run_dir)/say"/>
   </include>
 
-  <node if="$(arg monitor)" pkg="assisted_living" type="demo_monitor" name="demo_monitor" output="screen"/>
+  <node if="$(arg monitor)" pkg="assisted_living" type="demo_monitor" name="demo_monitor" output="screen"
+        respawn="true" respawn_delay="1"/>
 
+  <!-- rviz is not respawned: closing its window is how a user stops it. -->
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find assisted_living)/config/home.rviz"/>
 </launch>

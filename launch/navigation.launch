@@ -27,22 +27,26 @@
   <arg name="navigation_config" default="$(find assisted_living)/config/navigation.yaml"/>
   <arg name="follower_config" default="$(find assisted_living)/config/follower.yaml"/>
 
+  <!-- Process supervision (docs/architecture.md, "Process faults"): every node respawns
+       respawn_delay s after it dies. The base's cmd_vel watchdog (mock_move_base, or the real
+       base driver's) stops the robot while follower_kalman is down. -->
   <node if="$(arg publish_camera_tf)" pkg="tf2_ros" type="static_transform_publisher" name="camera_mount"
-        args="$(arg camera_x) $(arg camera_y) $(arg camera_z) $(arg camera_yaw) $(arg camera_pitch) $(arg camera_roll) base_link $(arg camera_frame)"/>
+        respawn="true" respawn_delay="1" args="$(arg camera_x) $(arg camera_y) $(arg camera_z) $(arg camera_yaw) $(arg camera_pitch) $(arg camera_roll) base_link $(arg camera_frame)"/>
   <node if="$(arg publish_map_to_odom)" pkg="tf2_ros" type="static_transform_publisher" name="map_to_odom"
-        args="0 0 0 0 0 0 map odom"/>
+        respawn="true" respawn_delay="1" args="0 0 0 0 0 0 map odom"/>
 
   <node if="$(arg use_mock_base)" pkg="assisted_living" type="mock_move_base" name="mock_move_base"
-        output="screen" required="true">
+        output="screen" respawn="true" respawn_delay="1">
     <rosparam file="$(arg mock_base_config)" command="load"/>
   </node>
 
   <node if="$(arg explore)" pkg="assisted_living" type="simple_navigation_goals" name="simple_navigation_goals"
-        output="screen">
+        output="screen" respawn="true" respawn_delay="1">
     <rosparam file="$(arg navigation_config)" command="load"/>
   </node>
 
-  <node if="$(arg follow)" pkg="assisted_living" type="follower_kalman" name="follower_kalman" output="screen">
+  <node if="$(arg follow)" pkg="assisted_living" type="follower_kalman" name="follower_kalman" output="screen"
+        respawn="true" respawn_delay="1">
     <rosparam file="$(arg follower_config)" command="load"/>
     <param name="enabled" value="$(arg follower_enabled)"/>
     <param name="output" value="$(arg follower_output)"/>

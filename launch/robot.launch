@@ -14,10 +14,12 @@
   <arg name="camera_pitch" default="0.0"/>
   <arg name="compute_machine" default="" doc="run classifica and reaction on this &lt;machine&gt; (launch/machines.example.launch)"/>
 
-  <node if="$(arg openni_tracker)" pkg="openni_tracker" type="openni_tracker" name="openni_tracker" output="screen">
+  <node if="$(arg openni_tracker)" pkg="openni_tracker" type="openni_tracker" name="openni_tracker" output="screen"
+        respawn="true" respawn_delay="2">
     <param name="camera_frame_id" value="openni_depth_frame"/>
   </node>
-  <node if="$(arg sound_play)" pkg="sound_play" type="soundplay_node.py" name="soundplay_node" output="screen"/>
+  <node if="$(arg sound_play)" pkg="sound_play" type="soundplay_node.py" name="soundplay_node" output="screen"
+        respawn="true" respawn_delay="1"/>
 
   <include file="$(find assisted_living)/launch/core.launch">
     <arg name="model_dir" value="$(arg model_dir)"/>

@@ -15,14 +15,17 @@
   <arg name="recognizer_config" default="$(find assisted_living)/config/recognizer.yaml"/>
   <arg name="speaking_topic" default="say/speaking" doc="what the recogniser listens to for the robot's own voice"/>
 
-  <node if="$(arg say)" pkg="assisted_living" type="say" name="say" output="screen">
+  <!-- Both respawn respawn_delay s after they die (docs/architecture.md, "Process faults"). -->
+  <node if="$(arg say)" pkg="assisted_living" type="say" name="say" output="screen"
+        respawn="true" respawn_delay="1">
     <rosparam command="load" file="$(arg say_config)"/>
     <param name="backend" value="$(arg say_backend)"/>
     <param name="output_dir" value="$(arg say_output_dir)"/>
     <param name="realtime" value="$(arg say_realtime)"/>
   </node>
 
-  <node if="$(arg recognizer)" pkg="assisted_living" type="recognizer" name="recognizer" output="screen">
+  <node if="$(arg recognizer)" pkg="assisted_living" type="recognizer" name="recognizer" output="screen"
+        respawn="true" respawn_delay="1">
     <rosparam command="load" file="$(arg recognizer_config)"/>
     <param name="source" value="$(arg recognizer_source)"/>
     <param name="vocabulary_file" value="$(arg vocabulary_file)"/>

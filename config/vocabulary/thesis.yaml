@@ -2,7 +2,8 @@
 # "me", and the combinations of them that the grammar accepts. The grammar is built from
 # this file in code (assisted_living.speech.vocabulary); every phrase may use only `words`,
 # and every word must be in the pronunciation dictionary.
-# The phrases cover those that config/reactions.yaml gives a meaning to.
+# The phrases cover those that config/reactions.yaml gives a meaning to: the reaction node
+# checks it at start and exits on a table phrase missing here (docs/reaction.md).
 words: ["no", "yes", "please", "help", "follow", "me"]
 phrases:
   - "yes"

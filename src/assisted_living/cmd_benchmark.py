@@ -2,9 +2,11 @@
 
 1. batch feature extraction, frames/s;
 2. per-frame latency of the streaming path (features + normaliser + base classifiers +
-   DBMM filter + decision rule), median and p99, on one core (BLAS limited to 1 thread):
-   wall-clock, and the thread's CPU time, which other processes on a loaded machine do
-   not inflate;
+   DBMM filter + kinematic check + decision rule), median and p99, on one core (BLAS
+   limited to 1 thread): wall-clock, and the thread's CPU time, which other processes on a
+   loaded machine do not inflate; and the same path without the kinematic check, run in
+   turns with it frame by frame, so that the check's cost is a ratio a noisy machine
+   changes little;
 3. model load time;
 4. training time.
 
@@ -109,25 +111,38 @@ def _run(args) -> int:
     if seq is None:
         seqs = synthetic_sequences(model.joint_model)
         seq = seqs[0]
-    recognizer = StreamingRecognizer(model, decision=node_decision(model.decision))  # classifica's rule
-    latencies, cpu_times = [], []
+    # classifica's rule, with its kinematic check and without: the two run frame by frame
+    # in turns, so a noisy machine slows both alike and their ratio is stable
+    decision = node_decision(model.decision)
+    recognizers = {"on": StreamingRecognizer(model, decision=decision),
+                   "off": StreamingRecognizer(model, decision=decision, kinematic_check=None)}
+    latencies = {k: [] for k in recognizers}
+    cpu_times = {k: [] for k in recognizers}
     stamp = 0.0
     period = 1.0 / float(model.feature_params["rate_hz"])
-    while len(latencies) < args.frames + 50:
+    while len(latencies["on"]) < args.frames + 50:
         for i in range(len(seq)):
             stamp += period  # continuous stamps, so the stream never breaks
-            t0, c0 = time.perf_counter(), time.thread_time()
-            recognizer.push(seq.positions[i], seq.valid[i], stamp)
-            latencies.append(time.perf_counter() - t0)
-            cpu_times.append(time.thread_time() - c0)
-            if len(latencies) >= args.frames + 50:
+            for key, recognizer in recognizers.items():
+                t0, c0 = time.perf_counter(), time.thread_time()
+                recognizer.push(seq.positions[i], seq.valid[i], stamp)
+                latencies[key].append(time.perf_counter() - t0)
+                cpu_times[key].append(time.thread_time() - c0)
+            if len(latencies["on"]) >= args.frames + 50:
                 break
-    lat = np.array(latencies[50:]) * 1000.0
-    cpu = np.array(cpu_times[50:]) * 1000.0
-    lines[2] = (f"2. streaming features + DBMM per frame: median {np.median(lat):.3f} ms, "
-          f"p99 {np.percentile(lat, 99):.3f} ms wall; CPU median {np.median(cpu):.3f} ms, "
-          f"p99 {np.percentile(cpu, 99):.3f} ms; over {len(lat)} frames "
-          f"(kNN holds {len(model.ensemble.members_[-1].train_y) if model.ensemble.base_names_[-1] == 'kNN' else 0} rows)")
+    stats = {}
+    for key in recognizers:
+        lat = np.array(latencies[key][50:]) * 1000.0
+        cpu = np.array(cpu_times[key][50:]) * 1000.0
+        stats[key] = (np.median(lat), np.percentile(lat, 99), np.median(cpu), np.percentile(cpu, 99), len(lat))
+    knn = model.ensemble.members_[-1].train_y if model.ensemble.base_names_[-1] == "kNN" else ()
+    on, off = stats["on"], stats["off"]
+    lines[2] = (f"2. streaming features + DBMM + kinematic check per frame: median {on[0]:.3f} ms, "
+                f"p99 {on[1]:.3f} ms wall; CPU median {on[2]:.3f} ms, p99 {on[3]:.3f} ms; over "
+                f"{on[4]} frames (base {','.join(model.ensemble.base_names_)}; kNN holds {len(knn)} rows)\n"
+                f"   the same without the check: median {off[0]:.3f} ms, p99 {off[1]:.3f} ms wall; CPU "
+                f"median {off[2]:.3f} ms, p99 {off[3]:.3f} ms; the check costs x{on[2] / off[2]:.3f} "
+                f"(CPU medians), x{on[3] / off[3]:.3f} (CPU p99s)")
     for key in sorted(lines):
         print(lines[key])
     sys.stdout.flush()

@@ -73,7 +73,10 @@ class PersonPredictor:
       measurements initialises the state; from then on the filter estimates it.
 
     A measurement more than ``max_gap`` s after the previous one restarts the filter (the
-    person may have done anything meanwhile); one not newer than the previous is ignored.
+    person may have done anything meanwhile), and so does one more than ``max_gap`` s before
+    it (time went backwards, or the previous one was stamped in the future: otherwise every
+    later measurement would be ignored until the clock caught up); one not newer than the
+    previous, within ``max_gap``, is ignored.
     """
 
     def __init__(self, measurement_std: float = 0.05, acceleration_std: float = 0.5,
@@ -116,9 +119,11 @@ class PersonPredictor:
         z = np.array([x, y], dtype=float)
         if self.last_time is not None:
             dt = t - self.last_time
-            if dt <= 0:
+            if dt < -self.max_gap:
+                self.reset()         # time went back (a bag looped), or the last was from the future
+            elif dt <= 0:
                 return False
-            if dt > self.max_gap:
+            elif dt > self.max_gap:
                 self.reset()
         r = self.measurement_std ** 2
         if self.n_updates == 0:

@@ -21,7 +21,7 @@ from typing import Optional, Sequence as SequenceType, Tuple
 
 import numpy as np
 
-from .params import check_number, config_from_params, reject_unknown
+from .params import ParameterError, check_number, config_from_params, reject_unknown
 
 
 def wrap_angle(angle: float) -> float:
@@ -226,7 +226,7 @@ class SearchPlan:
         check_number("search/start_after", self.start_after, 0)
         check_number("search/turn_timeout", self.turn_timeout, 0, strict=True)
         check_number("search/look_around_turns", self.look_around_turns, 1, integer=True)
-        check_number("search/prediction_max_age", self.prediction_max_age, 0)
+        check_number("search/prediction_max_age", self.prediction_max_age, 0, strict=True)
 
     @classmethod
     def from_dict(cls, values) -> "SearchPlan":
@@ -425,20 +425,13 @@ class NavigationGoalsConfig:
         if cfg.bounds is None:
             raise ValueError("~bounds is required: {x_min, x_max, y_min, y_max} in ~goal_frame")
         cfg.room()
-        for name in ("goal_period", "first_goal_after", "margin", "min_goal_distance", "map_clearance"):
-            value = getattr(cfg, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not math.isfinite(value) or value < 0 or (name == "goal_period" and value == 0):
-                raise ValueError(f"~{name} must be a finite number >= 0 (goal_period > 0), "
-                                 f"not {value!r}")
-        for name in ("use_map",):
-            if not isinstance(getattr(cfg, name), bool):
-                raise ValueError(f"~{name} must be true or false, not {getattr(cfg, name)!r}")
-        for name in ("seed", "map_free_threshold"):
-            if isinstance(getattr(cfg, name), bool) or not isinstance(getattr(cfg, name), int):
-                raise ValueError(f"~{name} must be an integer, not {getattr(cfg, name)!r}")
-        if not 0 <= cfg.map_free_threshold <= 100:
-            raise ValueError(f"~map_free_threshold must be in 0..100, not {cfg.map_free_threshold}")
+        check_number("goal_period", cfg.goal_period, 0, strict=True)
+        for name in ("first_goal_after", "margin", "min_goal_distance", "map_clearance"):
+            check_number(name, getattr(cfg, name), 0)
+        if not isinstance(cfg.use_map, bool):
+            raise ParameterError("use_map", f"~use_map must be true or false, not {cfg.use_map!r}")
+        check_number("seed", cfg.seed, integer=True)
+        check_number("map_free_threshold", cfg.map_free_threshold, 0, 100, integer=True)
         for name in ("goal_frame", "robot_frame", "move_base_action"):
             if not isinstance(getattr(cfg, name), str) or not getattr(cfg, name):
                 raise ValueError(f"~{name} must be a non-empty string")

@@ -88,7 +88,9 @@ def test_bad_inputs_give_one_clear_line(tmp_path, capsys):
 def test_benchmark_prints_four_figures(capsys):
     assert cli.main(["benchmark", "--dataset", "synthetic", "--frames", "100"]) == 0
     out = capsys.readouterr().out
-    for prefix in ("1. batch features:", "2. streaming features + DBMM per frame: median",
+    for prefix in ("1. batch features:",
+                   "2. streaming features + DBMM + kinematic check per frame: median",
+                   "the same without the check: median", "the check costs x",
                    "3. model load:", "4. training time:"):
         assert prefix in out
 

@@ -1,12 +1,16 @@
 """The openni_tracker stand-in: faithful conversion, exact replay through tf2, its options."""
 import math
+import pathlib
 
+import genpy
 import numpy as np
 import pytest
 import tf2_ros
+import yaml
 
-from assisted_living.mock.fake_tracker import (FakeTracker, FakeTrackerConfig, SimulatedUser,
-                                               nite_joint_to_tf, torso_rotations)
+from assisted_living.mock.fake_tracker import (UPPER_BODY_JOINTS, FakeTracker, FakeTrackerConfig,
+                                               SimulatedUser, TrackerFaults, nite_joint_to_tf,
+                                               torso_rotations)
 from assisted_living.ros.tf import TfJointSource, transforms_to_msgs
 from assisted_living.sequence_io import Sequence
 from assisted_living.skeleton import KINECT20, KINECT20_TO_OPENNI15_INDEX, OPENNI15
@@ -15,6 +19,7 @@ from assisted_living.tracking import (NS_PER_S, SkeletonTracker, TfSkeletonReade
 from skeleton_fixtures import TORSO_AXES_FACING, walking_in_place
 
 T0 = 1_700_000_000 * NS_PER_S
+REPO = pathlib.Path(__file__).resolve().parents[2]
 
 
 def _load(buffer, transforms, stamp_ns):
@@ -184,3 +189,163 @@ def test_config_validation(tmp_path):
     tracker = cfg.make_tracker(lambda path: walking_in_place(5))
     assert sorted(tracker.users) == [1, 2] and tracker.users[1].stop_time == 2.0
     assert tracker.users[2].stop_time is None
+
+
+# --- injected tracker faults (TrackerFaults; config/fake_tracker.yaml) -------------------
+
+def _faulty(faults, frames=60):
+    seq = walking_in_place(frames)
+    return seq, FakeTracker([SimulatedUser(1, seq)], faults=TrackerFaults(**faults))
+
+
+def test_the_yaml_defaults_inject_no_fault():
+    params = yaml.safe_load((REPO / "config" / "fake_tracker.yaml").read_text())
+    params["sequence_file"] = "x.alseq"
+    cfg = FakeTrackerConfig.from_params(params)
+    assert cfg.faults() == TrackerFaults()
+    seq, plain = _faulty({})
+    tracker = cfg.make_tracker(lambda path: seq)
+    for k in range(60):
+        t = tracker.tick_time(k)
+        assert tracker.stamp_offset_ns(t) == 0
+        got, want = tracker.transforms(t), plain.transforms(t)
+        assert [g.child for g in got] == [w.child for w in want]
+        np.testing.assert_array_equal([g.translation for g in got], [w.translation for w in want])
+
+
+def test_flapping_toggles_tracked_and_lost_at_the_rate():
+    _seq, tracker = _faulty({"flap_rate": 2.0, "flap_start": 1.0})
+    sent = [bool(tracker.transforms(tracker.tick_time(k))) for k in range(30 * 3)]
+    # tracked for 1 s, then toggling every 0.5 s (15 ticks at 30 Hz)
+    assert sent[:30] == [True] * 30
+    assert sent[30:45] == [True] * 15 and sent[45:60] == [False] * 15
+    assert sent[60:75] == [True] * 15 and sent[75:90] == [False] * 15
+
+
+def test_a_jump_moves_every_joint_for_its_frames_only():
+    seq, tracker = _faulty({"jump_at": [1.0], "jump_frames": 2, "jump_offset": [0.0, 0.0, -2.0]})
+    for k in (28, 29, 30, 31, 32, 33):
+        tick = tracker.user_ticks(tracker.tick_time(k))[0]
+        shift = [0.0, 0.0, -2.0] if k in (30, 31) else [0.0, 0.0, 0.0]
+        np.testing.assert_allclose(tick.positions - seq.positions[k % 60], np.tile(shift, (15, 1)),
+                                   atol=1e-12)
+
+
+def test_upper_body_frames_reach_tf_listener_with_the_legs_invalid():
+    _seq, tracker = _faulty({"upper_body_at": [0.5], "upper_body_frames": 3})
+    frames = {k: upd.frame for k, upd in _run(tracker, 25)}
+    legs = [OPENNI15.index(j) for j in OPENNI15.joint_names if j not in UPPER_BODY_JOINTS]
+    assert len(legs) == 6
+    for k, frame in frames.items():
+        assert frame is not None and np.isfinite(frame.positions).all()
+        if k in (15, 16, 17):
+            assert not frame.valid[legs].any() and frame.valid.sum() == 9
+            assert (frame.positions[legs] == 0).all() and (frame.positions_torso[legs] == 0).all()
+        else:
+            assert frame.valid.all()
+
+
+def test_stamp_shift_applies_to_its_ticks_only():
+    _seq, tracker = _faulty({"stamp_shift_at": [2.0], "stamp_shift_frames": 3, "stamp_shift": -10.0})
+    offsets = [tracker.stamp_offset_ns(tracker.tick_time(k)) for k in range(58, 65)]
+    assert offsets == [0, 0, -10 * NS_PER_S, -10 * NS_PER_S, -10 * NS_PER_S, 0, 0]
+    _seq, ahead = _faulty({"stamp_shift_at": [0.0], "stamp_shift": 10.0})
+    assert ahead.stamp_offset_ns(0.0) == 10 * NS_PER_S and ahead.stamp_offset_ns(1 / 30) == 0
+
+
+def test_a_user_beyond_max_range_is_not_sent():
+    seq = walking_in_place(30)
+    distance = np.linalg.norm(seq.positions[0, OPENNI15.torso_index])
+    near = FakeTracker([SimulatedUser(1, seq)], faults=TrackerFaults(max_range=distance + 0.5))
+    far = FakeTracker([SimulatedUser(1, seq)], faults=TrackerFaults(max_range=distance - 0.5))
+    away = FakeTracker([SimulatedUser(1, seq, offset=(1.0, 0.0, 0.0))],
+                       faults=TrackerFaults(max_range=distance + 0.5))
+    assert len(near.transforms(0.0)) == 15
+    assert far.transforms(0.0) == [] and away.transforms(0.0) == []
+
+
+@pytest.mark.parametrize("bad", [
+    {"flap_rate": -1.0}, {"flap_rate": float("nan")}, {"jump_at": 3.0}, {"jump_at": ["x"]},
+    {"jump_frames": 0}, {"jump_frames": 1.5}, {"jump_offset": [0.0, 2.0]},
+    {"upper_body_frames": True}, {"stamp_shift": float("inf")}, {"stamp_shift_at": [None]},
+    {"max_range": -0.1}])
+def test_fault_parameters_are_validated_by_name(bad):
+    name = next(iter(bad))
+    with pytest.raises(ValueError, match=name):
+        FakeTrackerConfig.from_params({"sequence_file": "x.alseq", **bad})
+
+
+def _stream(tracker, ticks, clear_on_request=True):
+    """Like :func:`_run`, with each tick stamped by the fake's stamp error, and the tf buffer
+    cleared when the tracker asks (as tf_listener does); yields (tick, frames of the tick,
+    tracking states of the tick)."""
+    buffer = tf2_ros.Buffer(cache_time=genpy.Duration(10), debug=False)
+    source = TfJointSource(buffer)
+    follower = SkeletonTracker(TfSkeletonReader(), lost_timeout=0.3, settle_time=0.01)
+    for k in range(ticks):
+        t = tracker.tick_time(k)
+        now = T0 + k * NS_PER_S // 30
+        _load(buffer, tracker.transforms(t), now + tracker.stamp_offset_ns(t))
+        frames, states = [], []
+        for poll in (now + 1000, now + NS_PER_S // 50):
+            update = follower.update(source, poll)
+            if update.frame is not None:
+                frames.append(update.frame)
+            states += [c.state for c in update.changes]
+            if update.clear_source and clear_on_request:
+                buffer.clear()
+        yield k, frames, states
+
+
+@pytest.mark.parametrize("shift", [10.0, -10.0])
+def test_frames_stamped_off_the_clock_are_dropped_and_the_stream_goes_on(shift):
+    _seq, tracker = _faulty({"stamp_shift_at": [1.0], "stamp_shift_frames": 3, "stamp_shift": shift},
+                            frames=90)
+    ticks = list(_stream(tracker, 90))
+    published = {k for k, frames, _s in ticks if frames}
+    faulty = {30, 31, 32}
+    assert published.isdisjoint(faulty), "a frame stamped 10 s off the clock was published"
+    assert published == set(range(90)) - faulty, "the stream did not go on after the fault"
+    for k, frames, _s in ticks:
+        for frame in frames:
+            assert abs(frame.stamp_ns - (T0 + k * NS_PER_S // 30)) < NS_PER_S // 100
+    # three ticks (0.1 s) are shorter than the lost timeout: the person stays tracked
+    assert [s for _k, _f, states in ticks for s in states] == ["tracked"]
+
+
+def test_a_tracker_clock_ahead_for_longer_than_the_timeout_loses_the_person():
+    _seq, tracker = _faulty({"stamp_shift_at": [1.0], "stamp_shift_frames": 20, "stamp_shift": 10.0},
+                            frames=90)
+    ticks = list(_stream(tracker, 90))
+    states = [(k, s) for k, _f, st in ticks for s in st]
+    assert [s for _k, s in states] == ["tracked", "lost", "tracked"]
+    lost_at = states[1][0]
+    assert 30 + 8 <= lost_at <= 30 + 11            # 0.3 s after the last good tick (29)
+    assert states[2][0] == 50                       # back with the first good tick
+
+
+def test_time_going_back_restarts_the_stream_of_the_same_user():
+    # a bag played with --loop: the clock and the stamps go back to the bag's start; tf2's
+    # listener clears its buffer then (tf2_ros.TransformListener.check_for_reset)
+    seq = walking_in_place(45)
+    tracker = FakeTracker([SimulatedUser(1, seq, loop=False)])
+    buffer = tf2_ros.Buffer(cache_time=genpy.Duration(10), debug=False)
+    source = TfJointSource(buffer)
+    follower = SkeletonTracker(TfSkeletonReader(), lost_timeout=0.3, settle_time=0.01)
+    loops = []
+    for _loop in range(2):
+        buffer.clear()
+        frames, states = [], []
+        for k in range(45):
+            now = T0 + k * NS_PER_S // 30
+            _load(buffer, tracker.transforms(tracker.tick_time(k)), now)
+            for poll in (now + 1000, now + NS_PER_S // 50):
+                update = follower.update(source, poll)
+                states += [(k, c.state, c.reason) for c in update.changes]
+                if update.frame is not None:
+                    frames.append((k, update.frame.stamp_ns))
+        loops.append((frames, states))
+    (frames1, states1), (frames2, states2) = loops
+    assert frames1 == frames2 and len(frames1) == 45   # the second loop is the first again
+    assert [s[:2] for s in states1] == [(0, "tracked")]
+    assert states2 == []             # the same user, still tracked: no LOST to race the frames

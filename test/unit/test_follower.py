@@ -91,6 +91,18 @@ def test_a_long_gap_restarts_the_filter():
     np.testing.assert_allclose(kf.velocity, [0.0, 0.0])
 
 
+def test_a_measurement_from_the_future_does_not_blind_the_filter():
+    # one torso stamped 10 s ahead, then the good ones again: they restart the filter
+    # instead of being ignored as "not newer" until the clock catches up
+    f = make_follower()
+    t = feed_static(f, 3.0, 0.0)
+    assert f.on_measurement(t + 10.0, 3.0, 0.0)
+    assert f.command(t + 0.05, ORIGIN).mode == HOLD
+    assert f.on_measurement(t + 0.05, 3.0, 0.0)
+    assert f.predictor.n_updates == 1 and f.predictor.last_time == t + 0.05
+    assert f.command(t + 0.1, ORIGIN).mode == FOLLOWING
+
+
 # ---- the control law -----------------------------------------------------------------
 
 def make_follower(**overrides):

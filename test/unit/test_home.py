@@ -273,6 +273,20 @@ def test_replies_in_order_last_repeats_and_silence():
     assert talk.questions == 3
 
 
+def test_the_second_question_is_answered_with_the_next_reply():
+    """After a "no" the reaction asks again ("I want to be sure. Do you need help?"): a
+    sentence ending in the question is the question, answered with the next reply."""
+    talk = home.Conversation(home.AnswerScript(replies=["no", "yes"], delay=0.5))
+    assert talk.robot_said("Do you need help?", 0.0)
+    talk.robot_speaking(False, 1.0)
+    assert talk.due(1.6) == "no"
+    assert not talk.robot_said("OK, I will keep monitoring.", 3.0)
+    assert talk.robot_said("I want to be sure. Do you need help?", 4.0)
+    talk.robot_speaking(False, 5.5)
+    assert talk.due(6.1) == "yes"
+    assert not talk.robot_said("Do you need help with the shopping list today", 9.0)
+
+
 def test_end_of_speech_estimated_when_say_reports_none():
     talk = home.Conversation(home.AnswerScript(delay=1.0), end_timeout=3.0, estimate=lambda text: 2.0)
     talk.robot_said("Do you need help?", 0.0)

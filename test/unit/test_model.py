@@ -4,6 +4,7 @@ import json
 import numpy as np
 import pytest
 
+from assisted_living.dbmm import PAPER_BASE
 from assisted_living.model import ActivityModel, ModelError, StreamingRecognizer
 from assisted_living.sequence_io import Sequence
 from assisted_living.skeleton import OPENNI15, get_joint_model
@@ -204,3 +205,39 @@ def test_model_rejects_mixed_joint_models_and_missing_classes():
         ActivityModel.fit(seqs)
     with pytest.raises(ValueError, match="no training frame of the classes"):
         ActivityModel.fit(seqs[:-1], classes=["walking", "running"])
+
+
+@pytest.fixture(scope="module")
+def trained_paper():
+    """The companion paper's base set: NBC, SVM and the ANN."""
+    return ActivityModel.fit(synthetic_dataset(n_frames=60), window=10, rate_hz=30.0, cv=3,
+                             base=PAPER_BASE, description="unit test, paper base")
+
+
+def test_save_load_round_trip_with_the_ann(trained_paper, tmp_path):
+    assert trained_paper.ensemble.base_names_ == ("NBC", "SVM", "ANN")
+    trained_paper.save(tmp_path / "m")
+    spec = json.loads((tmp_path / "m" / "model.json").read_text())
+    assert set(spec["initial_weights"]) == {"NBC", "SVM", "ANN"}
+    with np.load(tmp_path / "m" / "arrays.npz", allow_pickle=False) as data:
+        assert all(data[k].dtype != object for k in data.files)
+        assert data["member2.w_hidden"].shape[1] == 40
+    loaded = ActivityModel.load(tmp_path / "m")
+    seq = synthetic_sequence("jumping", "s9", seed=8)
+    np.testing.assert_array_equal(loaded.posteriors(seq), trained_paper.posteriors(seq))
+    online = StreamingRecognizer(loaded, kinematic_check=None)
+    first = online.push(seq.positions[0], seq.valid[0], float(seq.times[0]))
+    assert first.shape == (3,) and np.isclose(first.sum(), 1.0)
+
+
+def test_pickled_ann_weights_are_refused(trained_paper, tmp_path):
+    import hashlib
+    trained_paper.save(tmp_path / "m")
+    with np.load(tmp_path / "m" / "arrays.npz", allow_pickle=False) as data:
+        arrays = {k: data[k] for k in data.files}
+    arrays["member2.w_out"] = np.array([object()], dtype=object)
+    np.savez(tmp_path / "m" / "arrays.npz", **arrays)
+    digest = hashlib.sha256((tmp_path / "m" / "arrays.npz").read_bytes()).hexdigest()
+    _edit_spec(tmp_path / "m", lambda s: s.update(arrays_sha256=digest))
+    with pytest.raises(ModelError, match="inconsistent contents.*pickle"):
+        ActivityModel.load(tmp_path / "m")

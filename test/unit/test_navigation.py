@@ -263,7 +263,7 @@ def test_shipped_config_loads_and_node_config_is_checked():
     assert isinstance(cfg.generator().sample(), Pose2D)
     for bad, match in ((dict(goal_period=0.0), "goal_period"), (dict(bounds=None), "bounds"),
                        (dict(bounds={"x_min": 0}), "missing"), (dict(margin=5.0), "no room"),
-                       (dict(use_map="yes"), "use_map"), (dict(map_free_threshold=101), "0..100"),
+                       (dict(use_map="yes"), "use_map"), (dict(map_free_threshold=101), "<= 100"),
                        (dict(first_goal_after=-1.0), "first_goal_after"),
                        (dict(goal_periode=1.0), "unknown")):
         with pytest.raises(ValueError, match=match):

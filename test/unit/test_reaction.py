@@ -47,11 +47,15 @@ def _says(effects):
     return [e.text for e in _of(effects, Say)]
 
 
-def ev(label, confidence=0.9, is_risk=None):
+def ev(label, confidence=0.9, is_risk=None, window_start=0.0, window_end=0.0):
     if is_risk is None:
         is_risk = label in activities.RISK_ACTIVITIES
     return ActivityEvent(label, confidence, is_risk, user_id=1,
-                         class_names=("falling down", "walking"), posteriors=(0.9, 0.1))
+                         class_names=("falling down", "walking"), posteriors=(0.9, 0.1),
+                         window_start=window_start, window_end=window_end)
+
+
+WINDOW = 5.0  # s of frames a decision covers (config/classifica.yaml's window_s)
 
 
 class Driver:
@@ -70,8 +74,11 @@ class Driver:
     def tick(self, dt=0.0):
         return self.at(dt).m.tick(self.t)
 
-    def activity(self, label, dt=0.0, **kw):
-        return self.at(dt).m.on_activity(ev(label, **kw), self.t)
+    def activity(self, label, dt=0.0, window=WINDOW, **kw):
+        """A decision at the clock's time over its last ``window`` s (stamps on the same clock)."""
+        self.at(dt)
+        return self.m.on_activity(ev(label, window_start=self.t - window, window_end=self.t, **kw),
+                                  self.t)
 
     def hear(self, text, dt=0.0):
         return self.at(dt).m.on_speech(text, self.t)
@@ -99,6 +106,16 @@ class Driver:
         self.at(self.table.speech.echo_guard + 0.1)
         assert self.state == WAITING_FOR_ANSWER
         return asked
+
+    def to_second_question(self):
+        """Fall -> question -> "no" -> the second question spoken, listening again."""
+        self.to_waiting()
+        effects = self.hear("no")
+        assert self.state == ASKING and _says(effects) == [self.table.dialogue.confirm_question]
+        self.done(effects, dt=1.0)
+        self.at(self.table.speech.echo_guard + 0.1)
+        assert self.state == WAITING_FOR_ANSWER
+        return effects
 
     def to_following(self):
         self.tracking(True, user=7)
@@ -141,7 +158,7 @@ def test_every_table_entry_in_monitoring(table, label):
 @pytest.mark.parametrize("text, intents", [
     ("yes", {rx.YES}), ("help", {rx.YES}), ("please help me", {rx.YES}),
     ("  Please, HELP me! ", {rx.YES}), ("no", {rx.NO, rx.STOP_FOLLOWING}),
-    ("follow me", {rx.FOLLOW}), ("stop", {rx.STOP_FOLLOWING}), ("me", set()), ("", set())])
+    ("follow me", {rx.FOLLOW}), ("stop", set()), ("me", set()), ("", set())])
 def test_phrases(table, text, intents):
     assert table.intents(text) == intents
 
@@ -166,6 +183,14 @@ def test_phrases_are_normalised_as_the_recogniser_publishes_them():
     ({"ask_for_help__answer_timeout": 0}, "ask_for_help.answer_timeout: must be > 0"),
     ({"ask_for_help__answer_timeout": "10"}, "must be a finite number"),
     ({"ask_for_help__question": ""}, "ask_for_help.question: must not be empty"),
+    ({"ask_for_help__confirm_question": " "}, "ask_for_help.confirm_question: must not be empty"),
+    ({"ask_for_help__confirm_timeout": 0}, "ask_for_help.confirm_timeout: must be > 0"),
+    ({"ask_for_help__get_up_timeout": -1}, "ask_for_help.get_up_timeout: must be > 0"),
+    ({"ask_for_help__upright_activities": []}, "ask_for_help.upright_activities: must be a non-empty"),
+    ({"ask_for_help__upright_activities": "walking"}, "must be a non-empty list of activity labels"),
+    ({"ask_for_help__upright_activities": ["walkin"]}, "did you mean 'walking'"),
+    ({"ask_for_help__upright_activities": ["falling down"]}, "asks for help, so it cannot show"),
+    ({"ask_for_help__ask_again_afer": 3}, "unknown key 'ask_again_afer'"),
     ({"following__lost_timeout": float("nan")}, "following.lost_timeout: must be a finite number"),
     ({"following__require_tracked_person": "yes"}, "must be true or false"),
     ({"speech__timeout": -2}, "speech.timeout: must be > 0"),
@@ -399,20 +424,8 @@ def test_the_question_and_a_no_are_reported_for_the_journal(table):
     [help_asked] = _of(asked, rx.HelpAsked)
     assert help_asked.activity.label == "falling down" and help_asked.activity.posteriors == (0.9, 0.1)
     d.done(asked, dt=1.0)
-    assert _of(d.hear("no", dt=1.0), rx.HelpDeclined) == [rx.HelpDeclined("no")]
-
-
-def test_no_keeps_monitoring_and_is_not_asked_again_at_once(table):
-    d = Driver(table)
-    d.to_waiting()
-    effects = d.hear("no")
-    assert d.state == MONITORING and not _of(effects, CallForHelp)
-    assert _says(effects) == [table.dialogue.no_text]
-    d.done(effects, dt=1.0)
-    after = table.dialogue.ask_again_after
-    effects = d.activity("falling down", dt=after - 1.0 - 0.01)
-    assert d.state == MONITORING and "not asked again" in _of(effects, Note)[0].text
-    assert _says(d.activity("falling down", dt=0.02)) == [table.dialogue.question]
+    # the first "no" closes nothing: a crash before the dialogue ends still calls for help
+    assert not _of(d.hear("no", dt=1.0), rx.HelpDeclined)
 
 
 def test_silence_calls_for_help_at_the_timeout(table):
@@ -458,6 +471,196 @@ def test_activities_and_speech_while_asking_are_ignored(table):
     assert not _says(d.activity("running", dt=0.2))
     assert not _of(d.hear("yes", dt=0.2), CallForHelp)  # own speech: the question is being said
     assert d.state == ASKING
+
+
+# --- a "no" alone never ends a fall (docs/reaction.md) ----------------------------------
+
+def test_a_first_no_asks_again_and_closes_nothing(table):
+    d = Driver(table)
+    d.to_waiting()
+    effects = d.hear("no")
+    assert d.state == ASKING and _says(effects) == [table.dialogue.confirm_question]
+    assert Listen(False) in effects
+    assert not _of(effects, CallForHelp) and not _of(effects, rx.HelpDeclined)
+    assert d.m.status(d.t).reason == "answered 'no': asking again"
+    d.done(effects, dt=1.5)
+    assert d.state == WAITING_FOR_ANSWER
+    assert d.m.status(d.t).time_left == pytest.approx(table.dialogue.confirm_timeout)
+
+
+def test_silence_to_the_second_question_calls_for_help(table):
+    d = Driver(table)
+    d.to_second_question()
+    left = d.m.status(d.t).time_left
+    assert left < table.dialogue.confirm_timeout
+    assert not _of(d.tick(left - 0.01), CallForHelp) and d.state == WAITING_FOR_ANSWER
+    effects = d.tick(0.02)
+    [call] = _of(effects, CallForHelp)
+    assert d.state == CALLING_FOR_HELP and call.answer == "" and "second question" in call.reason
+    assert call.activity.label == "falling down"
+    assert _says(effects) == [table.dialogue.no_answer_text]
+
+
+@pytest.mark.parametrize("answer", ["yes", "help me"])
+def test_yes_to_the_second_question_calls_for_help(table, answer):
+    d = Driver(table)
+    d.to_second_question()
+    effects = d.hear(answer)
+    [call] = _of(effects, CallForHelp)
+    assert d.state == CALLING_FOR_HELP and call.answer == answer
+    assert _says(effects) == [table.dialogue.yes_text]
+
+
+@pytest.mark.parametrize("upright", ["walking", "standing still", "sitting down",
+                                     "working on computer", "talking on the phone"])
+def test_seen_up_then_a_second_no_ends_without_help(table, upright):
+    d = Driver(table)
+    d.to_second_question()
+    seen = d.activity(upright, dt=WINDOW)   # the window starts after the fall decision's end
+    assert d.state == WAITING_FOR_ANSWER and not _says(seen)
+    assert any("seen up" in n.text for n in _of(seen, Note))
+    effects = d.hear("no")
+    assert d.state == MONITORING and not _of(effects, CallForHelp)
+    assert _of(effects, rx.HelpDeclined) == [rx.HelpDeclined("no")]
+    assert _says(effects) == [table.dialogue.no_text]
+    assert d.m.status(d.t).reason == f"answered 'no' twice and seen up ({upright!r})"
+    assert not _of(d.tick(table.dialogue.get_up_timeout), CallForHelp)  # no deadline left
+
+
+def test_a_second_no_then_seen_up_ends_without_help(table):
+    d = Driver(table)
+    fall_at = d.t
+    d.to_second_question()
+    effects = d.hear("no")
+    assert d.state == WAITING_FOR_ANSWER and _says(effects) == [table.dialogue.get_up_text]
+    assert not _of(effects, rx.HelpDeclined) and not _of(effects, CallForHelp)
+    d.done(effects, dt=1.0)
+    assert d.m.status(d.t).time_left == pytest.approx(fall_at + table.dialogue.get_up_timeout - d.t)
+    up = d.activity("walking", dt=3.0)
+    assert d.state == MONITORING and _of(up, rx.HelpDeclined) == [rx.HelpDeclined("no")]
+    assert _says(up) == [table.dialogue.no_text]
+
+
+def test_a_person_still_down_gets_help_at_get_up_timeout_whatever_they_said(table):
+    d = Driver(table)
+    fall_at = d.t
+    d.to_second_question()
+    d.done(d.hear("no"), dt=1.0)
+    d.hear("no", dt=1.0)                       # a third "no" changes nothing
+    for _ in range(3):                          # lying: classifica decides falling down again
+        assert not _of(d.activity("falling down", dt=5.0), CallForHelp)
+    assert d.state == WAITING_FOR_ANSWER
+    assert not _of(d.m.tick(fall_at + table.dialogue.get_up_timeout - 0.01), CallForHelp)
+    d.t = fall_at + table.dialogue.get_up_timeout
+    effects = d.tick()
+    [call] = _of(effects, CallForHelp)
+    assert d.state == CALLING_FOR_HELP and call.answer == "" and call.activity.label == "falling down"
+    assert call.reason == (f"not seen up within {table.dialogue.get_up_timeout:g} s of the fall "
+                           "decision (answered 'no' 3 time(s))")
+    assert _says(effects) == [table.dialogue.not_up_text]
+
+
+def test_the_get_up_deadline_runs_through_the_second_question(raw_table):
+    t = _table(raw_table, ask_for_help__get_up_timeout=3.0)
+    d = Driver(t)
+    asked = d.activity("falling down")
+    d.done(asked, dt=1.0)
+    d.hear("no", dt=1.0)                        # the second question is being said
+    assert d.state == ASKING
+    [call] = _of(d.tick(1.0), CallForHelp)
+    assert d.state == CALLING_FOR_HELP and "not seen up within 3 s" in call.reason
+
+
+def test_an_upright_decision_over_frames_of_the_fall_does_not_count(table):
+    d = Driver(table)
+    d.to_second_question()
+    # decided now, but over a window that began before the fall decision's window ended
+    stale = d.activity("walking", window=60.0)
+    assert any("not counted as seen up" in n.text for n in _of(stale, Note))
+    d.hear("no", dt=0.5)
+    assert d.state == WAITING_FOR_ANSWER
+    [call] = _of(d.tick(table.dialogue.get_up_timeout), CallForHelp)
+    assert "not seen up" in call.reason
+
+
+def test_an_upright_decision_without_window_stamps_does_not_count(table):
+    d = Driver(table)
+    d.to_second_question()
+    d.m.on_activity(ev("standing still"), d.t)  # window_start 0: unknown
+    d.hear("no", dt=0.5)
+    assert d.state == WAITING_FOR_ANSWER
+
+
+def test_a_fall_decision_after_being_seen_up_must_be_followed_by_getting_up_again(table):
+    d = Driver(table)
+    d.to_second_question()
+    d.activity("standing still", dt=WINDOW)
+    fell = d.activity("falling down", dt=1.0)
+    assert any("seen up again" in n.text for n in _of(fell, Note)) and not _says(fell)
+    d.hear("no", dt=0.5)
+    assert d.state == WAITING_FOR_ANSWER
+    d.activity("walking", dt=WINDOW)
+    assert d.state == MONITORING
+
+
+@pytest.mark.parametrize("label", ["running", "jumping", "other"])
+def test_decisions_that_are_not_upright_do_not_count(table, label):
+    d = Driver(table)
+    d.to_second_question()
+    effects = d.activity(label, dt=WINDOW, is_risk=label != "other")
+    assert not _says(effects) and d.state == WAITING_FOR_ANSWER
+    d.hear("no", dt=0.5)
+    assert d.state == WAITING_FOR_ANSWER
+
+
+def test_upright_activities_are_configurable(raw_table):
+    t = _table(raw_table, ask_for_help__upright_activities=["walking"])
+    d = Driver(t)
+    d.to_second_question()
+    d.activity("sitting down", dt=WINDOW)
+    d.hear("no", dt=0.5)
+    assert d.state == WAITING_FOR_ANSWER
+    d.activity("walking", dt=WINDOW)
+    assert d.state == MONITORING
+
+
+def test_a_real_fall_soon_after_a_false_one_is_asked(table):
+    """A false fall answered "no" (and confirmed, the person seen up), then a real fall 10 s
+    after that "no": it is asked (the old ask_again_after of 20 s would have dropped it)."""
+    d = Driver(table)
+    d.to_second_question()
+    d.activity("standing still", dt=WINDOW)
+    first_no_to_now = WINDOW + 1.0 + table.speech.echo_guard + 0.1
+    ended = d.hear("no")
+    assert d.state == MONITORING
+    d.done(ended, dt=1.0)
+    effects = d.activity("falling down", dt=10.0 - first_no_to_now - 1.0)
+    assert d.state == ASKING and _says(effects) == [table.dialogue.question]
+    assert len(_of(effects, rx.HelpAsked)) == 1
+
+
+def test_the_removed_ask_again_after_key_is_an_error(raw_table):
+    with pytest.raises(ReactionTableError, match="ask_for_help.ask_again_after: removed"):
+        _table(raw_table, ask_for_help__ask_again_after=20.0)
+
+
+# --- the table and the recogniser's grammar --------------------------------------------
+
+def test_the_shipped_table_and_grammar_agree(table):
+    from assisted_living.speech.vocabulary import Vocabulary
+    grammar = REPO / "config" / "vocabulary" / "thesis.yaml"
+    unused = table.check_grammar(Vocabulary.load(grammar).phrases, str(grammar))
+    assert unused == ["please"]
+
+
+def test_a_table_phrase_the_recogniser_cannot_say_is_an_error(raw_table):
+    t = _table(raw_table, phrases__stop_following=["no", "stop"])
+    with pytest.raises(ReactionTableError) as info:
+        t.check_grammar(["yes", "no", "follow me", "help"], "thesis.yaml")
+    text = str(info.value)
+    assert "phrases.stop_following: 'stop' is not in the recogniser's grammar (thesis.yaml)" in text
+    assert "phrases.yes: 'please help me'" in text and "invalid reaction table" in text
+    assert "'no'" not in text
 
 
 # --- the robot's own voice -------------------------------------------------------------
@@ -535,7 +738,7 @@ def test_follow_me_without_requiring_a_tracked_person(raw_table):
     assert d.state == MONITORING
 
 
-@pytest.mark.parametrize("phrase", ["no", "stop"])
+@pytest.mark.parametrize("phrase", ["no", "No!"])
 def test_stop_phrases_end_following(table, phrase):
     d = Driver(table)
     d.to_following()
@@ -648,6 +851,10 @@ def test_recogniser_only_during_the_question_without_listen_while_monitoring(raw
     asked = d.activity("falling down")
     assert not _of(asked, Listen)
     assert Listen(True) in d.done(asked, dt=1.0)
-    assert Listen(False) in d.hear("no", dt=1.0)
+    again = d.hear("no", dt=1.0)
+    assert Listen(False) in again                  # while the second question is said
+    assert Listen(True) in d.done(again, dt=1.0)
+    d.activity("standing still", dt=5.0)
+    assert Listen(False) in d.hear("no", dt=1.0)   # the dialogue ended: monitoring
     effects = d.hear("follow me", dt=5.0)
     assert d.state == MONITORING and not _says(effects) and "should be off" in effects[0].text

@@ -1,6 +1,9 @@
 """The incident journal, the alert book (repeat, acknowledge, restore) and the notifier."""
 import json
 import os
+import signal
+import subprocess
+import sys
 import time
 
 import pytest
@@ -334,3 +337,87 @@ def test_cli_checks_tables_and_lists_journals(tmp_path, capsys):
     assert main(["reactions", "--journal", str(path)]) == 1
     out = capsys.readouterr().out
     assert "acknowledged by nurse" in out and "no answer" in out and "1 line(s) skipped" in out
+
+
+# --- the journal under process faults ----------------------------------------------------
+
+def _record(k):
+    return {"type": "incident", "id": f"i{k}", "time": float(k), "activity": "falling down",
+            "answer": "", "reason": "r" * (k % 7)}
+
+
+def test_each_record_is_one_write_of_its_whole_line(tmp_path, monkeypatch):
+    path = tmp_path / "j.jsonl"
+    journal = IncidentJournal(path)
+    journal.append(_record(0))
+    with open(path, "ab") as f:
+        f.write(b'{"type": "incid')  # torn by a power cut
+    writes = []
+    real_write = os.write
+
+    def write(fd, data):
+        writes.append(bytes(data))
+        return real_write(fd, data)
+
+    monkeypatch.setattr(os, "write", write)
+    journal.append(_record(1))
+    journal.append(_record(2))
+    # the newline that ends the torn line travels in the same write as the record after it
+    assert writes == [b"\n" + json.dumps(_record(1), sort_keys=True).encode() + b"\n",
+                      json.dumps(_record(2), sort_keys=True).encode() + b"\n"]
+
+
+def test_a_journal_cut_anywhere_in_its_last_line_reads_back_every_whole_record(tmp_path):
+    path = tmp_path / "j.jsonl"
+    journal = IncidentJournal(path)
+    for k in range(3):
+        journal.append(_record(k))
+    whole = path.read_bytes()
+    start_of_last = whole.rindex(b"\n", 0, len(whole) - 1) + 1
+    for cut in range(start_of_last + 1, len(whole) - 1):  # every byte inside the last line
+        path.write_bytes(whole[:cut])
+        records, errors = journal.read()
+        assert records == [_record(0), _record(1)], cut
+        assert len(errors) == 1 and errors[0].startswith(f"{path}:3: torn last line"), (cut, errors)
+        journal.append(_record(9))  # the next record after the crash is whole and readable
+        records, errors = journal.read()
+        assert records == [_record(0), _record(1), _record(9)] and len(errors) == 1, cut
+        assert f"{path}:3: not a JSON record" in errors[0], cut
+    path.write_bytes(whole[:start_of_last])  # cut exactly between two records: nothing torn
+    assert journal.read() == ([_record(0), _record(1)], [])
+
+
+_WRITER = """
+import sys
+from assisted_living.reaction.journal import IncidentJournal
+journal = IncidentJournal(sys.argv[1])
+k = 0
+while True:
+    journal.append({"type": "incident", "id": f"i{k}", "time": float(k), "activity": "falling down",
+                    "answer": "", "reason": "x" * (k % 5000)})
+    print(k, flush=True)   # record k is in the journal
+    k += 1
+"""
+
+
+def test_a_writer_killed_mid_stream_leaves_every_record_it_wrote_readable(tmp_path):
+    path = tmp_path / "j.jsonl"
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    writer = subprocess.Popen([sys.executable, "-c", _WRITER, str(path)], stdout=subprocess.PIPE,
+                              text=True, env=env)
+    try:
+        done = -1
+        while done < 200:  # long records (up to 5 kB): the kill lands during a write or an fsync
+            line = writer.stdout.readline()
+            assert line, "the writer died on its own"
+            done = int(line)
+        writer.send_signal(signal.SIGKILL)
+        writer.wait(timeout=30)
+        done = max([done] + [int(x) for x in writer.stdout.read().split()])
+    finally:
+        writer.kill()
+        writer.stdout.close()
+    records, errors = IncidentJournal(path).read()
+    assert errors == []  # kill -9 cannot tear a single write()
+    assert [r["id"] for r in records][:done + 1] == [f"i{k}" for k in range(done + 1)]
+    assert len(records) in (done + 1, done + 2)  # at most the record being written when killed

@@ -12,7 +12,9 @@ def test_activity_message_to_event():
     m = msg.Activity(label="falling down", confidence=0.8, is_risk=True, user_id=3,
                      class_names=["falling down", "walking"], posteriors=[0.8, 0.2], early=True)
     m.header.stamp = genpy.Time(12, 500000000)
+    m.window_start, m.window_end = genpy.Time(7, 250000000), genpy.Time(12, 250000000)
     event = messages.activity_event(m)
+    assert (event.window_start, event.window_end) == (7.25, 12.25)
     assert (event.label, event.confidence, event.is_risk, event.user_id, event.early) == \
         ("falling down", 0.8, True, 3, True)
     assert event.class_names == ("falling down", "walking") and event.posteriors == (0.8, 0.2)

@@ -152,6 +152,34 @@ def test_a_restart_restores_the_open_incident_and_alerts_again(tmp_path):
     assert again.ports.alerts == [(incident_id, 0, "")]
 
 
+def test_a_crash_after_a_single_no_still_calls_for_help_at_restart(tmp_path):
+    """The first "no" is not journaled as the answer: the question stays unresolved, so a
+    node killed during the second question restores it as an incident."""
+    first = Rig(tmp_path)
+    first.runner.start()
+    first.fall_and_answer("no")
+    first.workers.run("say")
+    assert first.said()[-1] == first.table.dialogue.confirm_question and first.ports.alerts == []
+    again = Rig(tmp_path)
+    assert again.runner.start() == 1
+    assert again.runner.machine.state == CALLING_FOR_HELP and len(again.ports.alerts) == 1
+
+
+def test_a_dialogue_ended_well_is_journaled_and_not_restored(tmp_path):
+    first = Rig(tmp_path)
+    first.runner.start()
+    first.fall_and_answer("no")
+    first.workers.run("say")
+    first.at(first.table.speech.echo_guard + 0.1).tick()
+    first.runner.on_speech("no")
+    fall_end = 0.0  # the fall decision carried no window stamps
+    first.runner.on_activity(ActivityEvent("walking", 0.9, False, user_id=2,
+                                           window_start=fall_end + 1.0, window_end=fall_end + 6.0))
+    assert first.runner.machine.state == MONITORING
+    again = Rig(tmp_path)
+    assert again.runner.start() == 0 and again.runner.machine.state == MONITORING
+
+
 def test_a_stale_decision_is_dropped(tmp_path):
     rig = Rig(tmp_path, max_activity_age=3.0)
     rig.runner.start()

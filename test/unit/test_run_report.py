@@ -52,7 +52,8 @@ def test_decisions_are_compared_with_the_truth_over_their_windows():
                                "falling down": {"truth_s": pytest.approx(9.9), "decided": True}}
     problems = judge(s)
     assert len(problems) == 1 and "2/3; never: standing still" in problems[0]
-    assert any("no alert after the person said no" in p for p in judge(s, expect_alert=False))
+    assert any("no alert after the person got up and said no twice" in p
+               for p in judge(s, expect_alert=False))
     assert any(line.startswith("PASS  'Do you need help?'") and "1.50 s" in line
                for line in format_summary(s))
 
@@ -239,8 +240,13 @@ def test_the_run_ends_after_its_duration_or_once_settled_after_the_scenario():
 def test_replies_alert_table_and_conclusion(tmp_path):
     from types import SimpleNamespace
     from assisted_living.sim.run_report import conclude, expects_alert, journal_records
+    # a person who stays down gets help whatever they say
     assert expects_alert(["yes"]) and expects_alert([""]) and expects_alert([])
-    assert not expects_alert(["No!", "yes"])
+    assert expects_alert(["No!"]) and expects_alert(["no", "no"])
+    # one who got up: no alert only after "no" to both questions (the last reply repeats)
+    assert not expects_alert(["No!"], got_up=True) and not expects_alert(["no", "no"], got_up=True)
+    assert expects_alert(["no", "yes"], got_up=True) and expects_alert(["no", ""], got_up=True)
+    assert expects_alert(["yes"], got_up=True)
     table = SimpleNamespace(reactions={"jumping": SimpleNamespace(action="warn", text=JUMP_TEXT),
                                        "falling down": SimpleNamespace(action="ask_for_help", text="?")},
                             phrases={"follow": ("follow me",)})
@@ -250,3 +256,13 @@ def test_replies_alert_table_and_conclusion(tmp_path):
     summary = conclude(report, [], "journal.jsonl")
     assert summary["journal"] == "journal.jsonl" and summary["problems"] == judge(summary)
     assert journal_records(str(tmp_path / "missing.jsonl")) == ([], [])
+
+
+def test_got_up_after_fall_reads_the_ground_truth():
+    report = RunReport("Do you need help?")
+    assert not report.got_up_after_fall()
+    for t, label in ((0.0, "walking"), (5.0, "falling down"), (9.0, "lying")):
+        report.on_ground_truth(label, t)
+    assert not report.got_up_after_fall()
+    report.on_ground_truth("standing still", 20.0)
+    assert report.got_up_after_fall()

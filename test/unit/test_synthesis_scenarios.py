@@ -69,7 +69,7 @@ def test_bad_scripts_are_refused_with_the_place_named():
         ({"segments": []}, "segments"),
         ({"segments": [{"activity": "flying", "duration": 2}]}, "unknown activity"),
         ({"segments": [{"activity": "walking"}]}, "duration"),
-        ({"segments": [{"activity": "walking", "duration": -1}]}, "outside"),
+        ({"segments": [{"activity": "walking", "duration": -1}]}, "must be a number >= 0.1"),
         ({"segments": [{"activity": "falling down", "duration": 5, "direction": "up"}]}, "direction"),
         ({"segments": [{"activity": "jumping", "duration": 5, "hand": "left"}]}, "no option"),
         ({"sensor": {"height": 9.0}, **good}, "sensor"),

@@ -27,7 +27,7 @@ from typing import Dict, List, Mapping, Optional, Tuple
 
 import numpy as np
 
-from ..params import config_from_params
+from ..params import check_number, config_from_params
 from ..sequence_io import Sequence
 from ..skeleton import KINECT20_TO_OPENNI15_INDEX, OPENNI15
 from ..tracking import (DEFAULT_SENSOR_FRAME, SIDES, matrix_quaternion, quaternion_matrix,
@@ -155,6 +155,82 @@ class SimulatedUser:
         return max(0, int(np.searchsorted(self._times, elapsed + 1e-9, side="right")) - 1)
 
 
+UPPER_BODY_JOINTS = ("head", "neck", "torso", "left_shoulder", "left_elbow", "left_hand",
+                     "right_shoulder", "right_elbow", "right_hand")
+"""What the tracker still sends when it sees only the upper body (legs hidden by a table)."""
+
+
+def _in_windows(t: float, starts, ticks: int, rate_hz: float) -> bool:
+    """Whether tracker time ``t`` falls in one of the windows of ``ticks`` ticks starting at
+    each of ``starts`` (s)."""
+    length = ticks / rate_hz
+    return any(start - 1e-9 <= t < start + length - 1e-9 for start in starts)
+
+
+@dataclass
+class TrackerFaults:
+    """Faults of a real tracker, injected into every user's frames by tracker time ``t`` (s).
+
+    * ``flap_rate`` (Hz, 0: off): from ``flap_start`` on, tracking toggles between tracked
+      and lost this many times a second (2 Hz: 0.5 s tracked, 0.5 s lost, ...);
+    * ``jump_at`` (s): from each of these times, ``jump_frames`` ticks have every joint moved
+      by ``jump_offset`` (m, sensor frame): the tracker snapping onto something else, the
+      commonest false alarm of fall detectors;
+    * ``upper_body_at`` (s): ``upper_body_frames`` ticks with only :data:`UPPER_BODY_JOINTS` sent;
+    * ``stamp_shift_at`` (s): ``stamp_shift_frames`` ticks stamped ``stamp_shift`` s off the
+      clock (negative: in the past);
+    * ``max_range`` (m, 0: none): a user whose torso is farther from the sensor is not sent
+      (the Kinect tracks to about 4.5 m), so a person walking or falling away is lost.
+    """
+
+    flap_rate: float = 0.0
+    flap_start: float = 0.0
+    jump_at: Tuple[float, ...] = ()
+    jump_frames: int = 1
+    jump_offset: Tuple[float, float, float] = (0.0, 0.0, -2.0)
+    upper_body_at: Tuple[float, ...] = ()
+    upper_body_frames: int = 1
+    stamp_shift_at: Tuple[float, ...] = ()
+    stamp_shift_frames: int = 1
+    stamp_shift: float = 0.0
+    max_range: float = 0.0
+
+    def __post_init__(self):
+        for name in ("flap_rate", "max_range"):
+            check_number(name, getattr(self, name), minimum=0)
+        for name in ("flap_start", "stamp_shift"):
+            check_number(name, getattr(self, name))
+        for name in ("jump_frames", "upper_body_frames", "stamp_shift_frames"):
+            check_number(name, getattr(self, name), minimum=1, integer=True)
+        for name in ("jump_at", "upper_body_at", "stamp_shift_at", "jump_offset"):
+            values = getattr(self, name)
+            if not isinstance(values, (list, tuple)):
+                raise ValueError(f"~{name} must be a list of numbers, not {values!r}")
+            for value in values:
+                check_number(name, value)
+            setattr(self, name, tuple(float(v) for v in values))
+        if len(self.jump_offset) != 3:
+            raise ValueError(f"~jump_offset must be [x, y, z] in metres, not {list(self.jump_offset)}")
+
+    def flapped_out(self, t: float) -> bool:
+        """True while the flapping tracker has lost everyone."""
+        if self.flap_rate <= 0 or t < self.flap_start - 1e-9:
+            return False
+        return int(math.floor((t - self.flap_start) * self.flap_rate + 1e-9)) % 2 == 1
+
+    def jumped(self, t: float, rate_hz: float) -> bool:
+        return _in_windows(t, self.jump_at, self.jump_frames, rate_hz)
+
+    def upper_body_only(self, t: float, rate_hz: float) -> bool:
+        return _in_windows(t, self.upper_body_at, self.upper_body_frames, rate_hz)
+
+    def stamp_offset_ns(self, t: float, rate_hz: float) -> int:
+        """How far (ns) the tick at ``t`` is stamped off the clock."""
+        if _in_windows(t, self.stamp_shift_at, self.stamp_shift_frames, rate_hz):
+            return int(round(self.stamp_shift * 1e9))
+        return 0
+
+
 @dataclass
 class UserTick:
     """What one user looked like in one tick: sensor-frame joints as sent (NaN = injected)."""
@@ -176,14 +252,15 @@ class FakeTracker:
     frames as :func:`assisted_living.tracking.tracker_frame_bases` does (``swapped`` publishes
     the person's left joints as ``right_*``, like openni_tracker forks). ``default_user_frames``
     also sends the first user's joints without the ``_<uid>`` suffix, as the later
-    openni_tracker master does for its default user.
+    openni_tracker master does for its default user. ``faults``: :class:`TrackerFaults` to
+    inject (none by default); :meth:`stamp_offset_ns` is the stamp error of a tick.
     """
 
     def __init__(self, users: List[SimulatedUser], rate_hz: float = 30.0,
                  sensor_frame: str = DEFAULT_SENSOR_FRAME, sides: str = "as_published",
                  joint_frames: Optional[Mapping[str, str]] = None, frame_prefix: str = "",
                  noise_std: float = 0.0, nan_probability: float = 0.0, seed: int = 0,
-                 default_user_frames: bool = False):
+                 default_user_frames: bool = False, faults: Optional[TrackerFaults] = None):
         if not rate_hz > 0:
             raise ValueError(f"rate must be > 0 Hz, not {rate_hz}")
         if noise_std < 0 or not 0.0 <= nan_probability <= 1.0:
@@ -199,6 +276,8 @@ class FakeTracker:
         self.noise_std = float(noise_std)
         self.nan_probability = float(nan_probability)
         self.default_user_frames = bool(default_user_frames)
+        self.faults = faults if faults is not None else TrackerFaults()
+        self._upper_body = np.isin(OPENNI15.joint_names, UPPER_BODY_JOINTS)
         self.rng = np.random.default_rng(seed)
         self.sensor_rotation = np.eye(3)
         self.sensor_translation = np.zeros(3)
@@ -222,9 +301,17 @@ class FakeTracker:
     def tick_time(self, tick: int) -> float:
         return tick / self.rate_hz
 
+    def stamp_offset_ns(self, t: float) -> int:
+        """The stamp error (ns) of the tick at time ``t`` (``faults.stamp_shift``)."""
+        return self.faults.stamp_offset_ns(t, self.rate_hz)
+
     def user_ticks(self, t: float) -> List[UserTick]:
-        """Every tracked user at time ``t``, in the sensor frame, noise and NaN applied."""
+        """Every tracked user at time ``t``, in the sensor frame, noise, NaN and faults applied."""
         out = []
+        faults = self.faults
+        if faults.flapped_out(t):
+            return out
+        jumped, upper_body = faults.jumped(t, self.rate_hz), faults.upper_body_only(t, self.rate_hz)
         for uid in sorted(self.users):
             user = self.users[uid]
             i = user.frame_index(t)
@@ -233,6 +320,14 @@ class FakeTracker:
             sent = user._valid[i].copy()
             positions = user._positions[i] + np.asarray(user.offset, dtype=float)
             positions = (positions - self.sensor_translation) @ self.sensor_rotation
+            torso = OPENNI15.torso_index
+            if faults.max_range > 0 and sent[torso] \
+                    and np.linalg.norm(positions[torso]) > faults.max_range:
+                continue
+            if jumped:
+                positions = positions + np.asarray(faults.jump_offset)
+            if upper_body:
+                sent &= self._upper_body
             torso_rot = self.sensor_rotation.T @ quaternion_matrix(user._rotations[i])
             if self.noise_std > 0:
                 positions = positions + self.rng.normal(0.0, self.noise_std, positions.shape)
@@ -287,6 +382,24 @@ class FakeTrackerConfig:
     joint_frames: Dict[str, str] = field(default_factory=dict)
     frame_prefix: str = ""
     default_user_frames: bool = False
+    flap_rate: float = 0.0
+    flap_start: float = 0.0
+    jump_at: List[float] = field(default_factory=list)
+    jump_frames: int = 1
+    jump_offset: List[float] = field(default_factory=lambda: [0.0, 0.0, -2.0])
+    upper_body_at: List[float] = field(default_factory=list)
+    upper_body_frames: int = 1
+    stamp_shift_at: List[float] = field(default_factory=list)
+    stamp_shift_frames: int = 1
+    stamp_shift: float = 0.0
+    max_range: float = 0.0
+
+    def faults(self) -> TrackerFaults:
+        """The injected faults of this configuration (ValueError naming a bad one)."""
+        return TrackerFaults(self.flap_rate, self.flap_start, self.jump_at, self.jump_frames,
+                             self.jump_offset, self.upper_body_at, self.upper_body_frames,
+                             self.stamp_shift_at, self.stamp_shift_frames, self.stamp_shift,
+                             self.max_range)
 
     @classmethod
     def from_params(cls, params: Mapping) -> "FakeTrackerConfig":
@@ -315,6 +428,7 @@ class FakeTrackerConfig:
         if cfg.sides not in SIDES:
             raise ValueError(f"~sides must be one of {SIDES}, not {cfg.sides!r}")
         tracker_frame_bases(OPENNI15, cfg.joint_frames, cfg.sides)
+        cfg.faults()
         return cfg
 
     def make_tracker(self, read_sequence) -> FakeTracker:
@@ -333,4 +447,4 @@ class FakeTrackerConfig:
                                        tuple(float(v) for v in self.second_user_offset)))
         return FakeTracker(users, self.rate, self.sensor_frame, self.sides, self.joint_frames,
                            self.frame_prefix, self.noise_std, self.nan_probability, self.seed,
-                           self.default_user_frames)
+                           self.default_user_frames, self.faults())

@@ -1,6 +1,7 @@
 """The incident journal: an append-only JSON-lines file of help questions and answers,
-incidents, acknowledgements and notifications, each line flushed and fsynced; a corrupt line
-is reported and skipped."""
+incidents, acknowledgements and notifications. Each record is one write() of its whole line
+on an O_APPEND descriptor, then fsync, so a kill -9 leaves whole records; a line torn by a
+power cut, or any corrupt line, is reported and skipped."""
 import json
 import os
 import threading
@@ -27,7 +28,7 @@ RESTARTED_DURING_DIALOGUE = "the reaction node restarted during the help dialogu
 
 
 class IncidentJournal:
-    """Append-only JSON-lines file: one record per line, each flushed and fsynced.
+    """Append-only JSON-lines file: one record per line, each written by one write() and fsynced.
 
     Records have a ``type`` (question, answer, incident, acknowledgement, notification) and an
     ``id`` (of the question or the incident).
@@ -41,40 +42,48 @@ class IncidentJournal:
     def check_writable(self) -> None:
         """Create the journal (and its folder) if needed; raise JournalError if it cannot be written."""
         try:
-            self._open_for_append().close()
+            os.close(self._open_for_append())
         except OSError as e:
             raise JournalError(e.errno, f"journal {self.path} is not writable: {e.strerror}") from e
 
-    def _open_for_append(self):
+    def _open_for_append(self) -> int:
+        """A read-write O_APPEND descriptor; a new file and its directory entry are fsynced."""
         folder = os.path.dirname(os.path.abspath(self.path))
         os.makedirs(folder, exist_ok=True)
         created = not os.path.exists(self.path)
-        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
-        f = os.fdopen(fd, "ab")
+        fd = os.open(self.path, os.O_RDWR | os.O_APPEND | os.O_CREAT, 0o644)
         if created:
-            os.fsync(fd)
-            dir_fd = os.open(folder, os.O_RDONLY)
             try:
-                os.fsync(dir_fd)
-            finally:
-                os.close(dir_fd)
-        return f
+                os.fsync(fd)
+                dir_fd = os.open(folder, os.O_RDONLY)
+                try:
+                    os.fsync(dir_fd)
+                finally:
+                    os.close(dir_fd)
+            except OSError:
+                os.close(fd)
+                raise
+        return fd
 
     def append(self, record: dict) -> None:
-        """Write ``record`` as one line, flush and fsync before returning."""
-        line = json.dumps(record, sort_keys=True, ensure_ascii=False, allow_nan=False)
-        with self._lock, self._open_for_append() as f:
-            # A crash mid-write can leave a last line without its newline: start a new one.
-            if f.tell() > 0 and not self._ends_with_newline():
-                f.write(b"\n")
-            f.write(line.encode("utf-8") + b"\n")
-            f.flush()
-            os.fsync(f.fileno())
+        """Write ``record`` as one line with a single write(), then fsync, before returning.
 
-    def _ends_with_newline(self) -> bool:
-        with open(self.path, "rb") as r:
-            r.seek(-1, os.SEEK_END)
-            return r.read(1) == b"\n"
+        With O_APPEND the kernel places the whole buffer at the end of the file in one step, so
+        a process killed at any point leaves either the whole record or none of it. A last line
+        without its newline (a power cut mid-write) gets one first, in the same write, so the
+        torn line never swallows this record."""
+        line = json.dumps(record, sort_keys=True, ensure_ascii=False, allow_nan=False)
+        data = line.encode("utf-8") + b"\n"
+        with self._lock:
+            fd = self._open_for_append()
+            try:
+                size = os.fstat(fd).st_size
+                if size > 0 and os.pread(fd, 1, size - 1) != b"\n":
+                    data = b"\n" + data
+                _write_whole(fd, data)
+                os.fsync(fd)
+            finally:
+                os.close(fd)
 
     def read(self) -> Tuple[List[dict], List[str]]:
         """Every valid record in file order, and one error string per line skipped."""
@@ -84,13 +93,15 @@ class IncidentJournal:
                 raw_lines = f.read().split(b"\n")
         except FileNotFoundError:
             return records, errors
+        torn = len(raw_lines)  # split() leaves b"" last when the file ends with a newline
         for number, raw in enumerate(raw_lines, start=1):
             if not raw.strip():
                 continue
             try:
                 record = json.loads(raw.decode("utf-8"))
             except (UnicodeDecodeError, ValueError) as e:
-                errors.append(f"{self.path}:{number}: not a JSON record ({e}), skipped")
+                what = "torn last line (a write cut short)" if number == torn else "not a JSON record"
+                errors.append(f"{self.path}:{number}: {what} ({e}), skipped")
                 continue
             problem = _record_problem(record)
             if problem:
@@ -98,6 +109,14 @@ class IncidentJournal:
                 continue
             records.append(record)
         return records, errors
+
+
+def _write_whole(fd: int, data: bytes) -> None:
+    """write() until all of ``data`` is written (a regular file takes it in one call unless
+    the disk is full or a signal interrupts it)."""
+    view = memoryview(data)
+    while view:
+        view = view[os.write(fd, view):]
 
 
 def _record_problem(record) -> str:

@@ -36,6 +36,8 @@ class ActivityEvent:
     posteriors: Tuple[float, ...] = ()
     stamp: float = 0.0
     early: bool = False
+    window_start: float = 0.0   # stamps of the first and last frames decided on (0 = unknown)
+    window_end: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -126,9 +128,12 @@ class ReactionMachine:
         self._speech_ended_at = -math.inf
         self._warned_at: Dict[str, float] = {}   # warning text -> when it was last said
         self._deferred: Optional[Tuple[Reaction, ActivityEvent]] = None
-        self._trigger: Optional[ActivityEvent] = None
-        self._deadline: Optional[float] = None
-        self._no_answer_at = -math.inf           # when the last "no" was heard
+        self._trigger: Optional[ActivityEvent] = None  # the fall whose dialogue runs
+        self._deadline: Optional[float] = None   # of the answer being waited for
+        self._noes = 0                           # "no" answers heard in this dialogue
+        self._no_phrase = ""                     # the last of them
+        self._seen_up_as = ""                    # the upright decision seen since the fall
+        self._up_deadline: Optional[float] = None  # not seen up by then: call for help
         self._listening: Optional[bool] = None
         self._tracked_user: Optional[int] = None
         self._tracked_at = -math.inf
@@ -221,8 +226,9 @@ class ReactionMachine:
     def status(self, now: float) -> ReactionStatus:
         now = float(now)
         time_left = -1.0
-        if self._state == WAITING_FOR_ANSWER and self._deadline is not None:
-            time_left = max(0.0, self._deadline - now)
+        if self._state == WAITING_FOR_ANSWER:
+            running = [t for t in (self._deadline, self._up_deadline) if t is not None]
+            time_left = max(0.0, min(running) - now) if running else -1.0
         elif self._state in (WARNING, ASKING) and self._awaiting in self._pending:
             time_left = max(0.0, self._pending[self._awaiting] + self.table.speech.timeout - now)
         elif self._state == FOLLOWING and self._unseen_since is not None:
@@ -295,8 +301,18 @@ class ReactionMachine:
         for uid, asked_at in sorted(self._pending.items()):
             if self._now - asked_at >= timeout:
                 self._finish_utterance(uid, f"no end of speech reported within {timeout:g} s")
+        dialogue = self.table.dialogue
         if self._state == WAITING_FOR_ANSWER and self._deadline is not None and self._now >= self._deadline:
-            self._call_for_help("", f"no answer within {self.table.dialogue.answer_timeout:g} s")
+            if self._noes == 0:
+                self._call_for_help("", f"no answer within {dialogue.answer_timeout:g} s")
+            else:
+                self._call_for_help("", f"answered 'no', then no answer to the second question "
+                                        f"within {dialogue.confirm_timeout:g} s")
+        if self._state in (ASKING, WAITING_FOR_ANSWER) and self._up_deadline is not None \
+                and self._now >= self._up_deadline:
+            self._call_for_help("", f"not seen up within {dialogue.get_up_timeout:g} s of the "
+                                    f"fall decision (answered 'no' {self._noes} time(s))",
+                                dialogue.not_up_text)
         if self._state == FOLLOWING:
             self._check_person_seen()
 
@@ -317,13 +333,17 @@ class ReactionMachine:
                 self._deferred = None
                 self._ask(reaction, event)
         elif self._state == ASKING:
-            self._set_state(WAITING_FOR_ANSWER, f"question {how}")
-            self._deadline = self._now + self.table.dialogue.answer_timeout
+            dialogue = self.table.dialogue
+            self._set_state(WAITING_FOR_ANSWER, f"{'second ' if self._noes else ''}question {how}")
+            self._deadline = self._now + (dialogue.confirm_timeout if self._noes else dialogue.answer_timeout)
 
     def _handle_activity(self, event: ActivityEvent):
         reaction, why = self.table.reaction_for(event.label, event.confidence, event.is_risk)
         if why:
             self._note("info", why)
+        if self._trigger is not None and self._state in (ASKING, WAITING_FOR_ANSWER):
+            self._dialogue_activity(event, reaction)
+            return
         if reaction.action == MONITOR:
             return
         if self._state in (MONITORING, FOLLOWING):
@@ -351,16 +371,36 @@ class ReactionMachine:
         self._set_state(WARNING, f"{reaction.label}: warning")
         self._await(self._say(reaction.text))
 
-    def _ask(self, reaction: Reaction, event: ActivityEvent):
-        since_no = self._now - self._no_answer_at
-        if since_no < self.table.dialogue.ask_again_after:
-            self._note("info", f"{event.label!r}: answered 'no' {since_no:.1f} s ago, not asked again "
-                               f"within {self.table.dialogue.ask_again_after:g} s")
+    def _dialogue_activity(self, event: ActivityEvent, reaction: Reaction):
+        """A decision during a fall's dialogue: an upright one from frames after the fall
+        shows the person up; another fall decision means they must be seen up again."""
+        if reaction.action == ASK_FOR_HELP:
+            if self._seen_up_as:
+                self._note("info", f"{event.label!r} during the help dialogue: the person must be "
+                                   "seen up again")
+            self._seen_up_as = ""
             return
+        if not self.table.is_upright(event.label):
+            self._note("info", f"{event.label!r} ignored in state {self._state}")
+            return
+        if not (event.window_start > 0 and event.window_start >= self._trigger.window_end):
+            self._note("info", f"{event.label!r} decided from frames before the end of the fall "
+                               "decision's: not counted as seen up")
+            return
+        self._seen_up_as = event.label
+        self._note("info", f"seen up ({event.label!r}) after the fall")
+        if self._noes >= 2 and self._state == WAITING_FOR_ANSWER:
+            self._end_dialogue_well()
+
+    def _ask(self, reaction: Reaction, event: ActivityEvent):
+        """Ask for help: the dialogue of docs/reaction.md. The person must be seen up within
+        ``get_up_timeout`` s of this decision, or help is called whatever they answer."""
         self._last_activity = event.label
         if self._state == FOLLOWING:
             self._stop_following(f"{event.label}: following interrupted", "", next_state=None)
         self._trigger = event
+        self._noes, self._seen_up_as = 0, ""
+        self._up_deadline = self._now + self.table.dialogue.get_up_timeout
         self._set_state(ASKING, f"{event.label}: asking")
         self._emit(HelpAsked(event))
         self._await(self._say(reaction.text or self.table.dialogue.question))
@@ -383,11 +423,7 @@ class ReactionMachine:
         if self._state == WAITING_FOR_ANSWER and YES in intents:
             self._call_for_help(phrase, f"answered {phrase!r}")
         elif self._state == WAITING_FOR_ANSWER and NO in intents:
-            self._no_answer_at = self._now
-            self._trigger = None
-            self._set_state(MONITORING, f"answered {phrase!r}")
-            self._emit(HelpDeclined(phrase))
-            self._say(self.table.dialogue.no_text)
+            self._answered_no(phrase)
         elif self._state == MONITORING and FOLLOW in intents:
             self._start_following(phrase)
         elif self._state == FOLLOWING and STOP_FOLLOWING in intents:
@@ -395,11 +431,39 @@ class ReactionMachine:
         else:
             self._note("debug", f"heard {phrase!r}: nothing to do in state {self._state}")
 
-    def _call_for_help(self, answer, reason):
+    def _answered_no(self, phrase):
+        """A "no" never ends the dialogue alone: the first one is asked again, the second
+        ends it only once the person has been seen up (else the get-up deadline runs on)."""
+        dialogue = self.table.dialogue
+        self._noes, self._no_phrase = self._noes + 1, phrase
+        if self._noes == 1:
+            self._set_state(ASKING, f"answered {phrase!r}: asking again")
+            self._await(self._say(dialogue.confirm_question))
+        elif self._noes == 2 and self._seen_up_as:
+            self._end_dialogue_well()
+        elif self._noes == 2:
+            self._deadline = None  # only the get-up deadline runs now
+            self._reason = f"answered {phrase!r} twice, not seen up yet"
+            self._note("info", f"answered {phrase!r} twice: waiting up to "
+                               f"{max(0.0, self._up_deadline - self._now):.1f} s more to see the person up")
+            self._say(dialogue.get_up_text)
+        else:
+            self._note("debug", f"heard {phrase!r} again: still waiting to see the person up")
+
+    def _end_dialogue_well(self):
+        self._set_state(MONITORING, f"answered {self._no_phrase!r} twice and seen up "
+                                    f"({self._seen_up_as!r})")
+        self._trigger, self._up_deadline = None, None
+        self._emit(HelpDeclined(self._no_phrase))
+        self._say(self.table.dialogue.no_text)
+
+    def _call_for_help(self, answer, reason, text=None):
         self._set_state(CALLING_FOR_HELP, reason)
         self._emit(CallForHelp(self._trigger, answer, reason))
-        self._trigger = None
-        self._say(self.table.dialogue.yes_text if answer else self.table.dialogue.no_answer_text)
+        self._trigger, self._up_deadline = None, None
+        if text is None:
+            text = self.table.dialogue.yes_text if answer else self.table.dialogue.no_answer_text
+        self._say(text)
 
     def _person_seen(self) -> bool:
         if self._tracked_user is None:

@@ -5,7 +5,7 @@ import difflib
 import math
 import os
 from dataclasses import dataclass, field
-from typing import Dict, FrozenSet, List, Tuple
+from typing import Dict, FrozenSet, Iterable, List, Tuple
 
 import yaml
 
@@ -41,14 +41,27 @@ class Reaction:
     min_confidence: float = 0.0  # decisions below this posterior are only monitored
 
 
+#: Activities that show the person up on their feet (or seated) by default: a "no" ends a
+#: fall's dialogue only once classifica has decided one of them from frames after the fall.
+UPRIGHT_ACTIVITIES = (activities.WALKING, activities.STANDING_STILL, activities.SITTING_DOWN,
+                      activities.WORKING_ON_COMPUTER, activities.TALKING_ON_THE_PHONE)
+
+
 @dataclass(frozen=True)
 class HelpDialogue:
+    """The help dialogue after a fall (thesis figure 4.6, made safe against a spurious "no":
+    docs/reaction.md, "A "no" alone never ends a fall")."""
     question: str = "Do you need help?"
     answer_timeout: float = 10.0
     yes_text: str = "I am calling for help."
     no_text: str = "OK, I will keep monitoring."
     no_answer_text: str = "I did not hear an answer. I am calling for help."
-    ask_again_after: float = 20.0
+    confirm_question: str = "I want to be sure. Do you need help?"
+    confirm_timeout: float = 10.0
+    get_up_text: str = "OK. I will call for help if I do not see you get up."
+    get_up_timeout: float = 30.0
+    not_up_text: str = "I cannot see you get up. I am calling for help."
+    upright_activities: Tuple[str, ...] = UPRIGHT_ACTIVITIES
 
 
 @dataclass(frozen=True)
@@ -138,6 +151,26 @@ class _Checker:
         return value
 
 
+def _upright_activities(c: _Checker, d: dict, default, known_labels, reactions) -> Tuple[str, ...]:
+    where = "ask_for_help.upright_activities"
+    value = d.get("upright_activities", list(default))
+    if not isinstance(value, list) or not value or not all(isinstance(x, str) for x in value):
+        c.error(where, f"must be a non-empty list of activity labels, got {value!r}")
+        return tuple(default)
+    labels = []
+    for label in value:
+        if label not in known_labels:
+            close = difflib.get_close_matches(label, known_labels, n=1)
+            hint = f"did you mean {close[0]!r}? " if close else ""
+            c.error(where, f"unknown activity label {label!r}; {hint}known labels: "
+                           f"{', '.join(known_labels)}")
+        elif label in reactions and reactions[label].action == ASK_FOR_HELP:
+            c.error(where, f"{label!r} asks for help, so it cannot show the person up")
+        elif label not in labels:
+            labels.append(label)
+    return tuple(labels)
+
+
 @dataclass(frozen=True)
 class ReactionTable:
     """The validated content of ``config/reactions.yaml`` (format in docs/reaction.md)."""
@@ -209,6 +242,11 @@ class ReactionTable:
         unknown = UnknownActivity(**unknown_actions)
 
         d = c.mapping(data.get("ask_for_help"), "ask_for_help")
+        if "ask_again_after" in d:
+            c.error("ask_for_help.ask_again_after",
+                    "removed: a \"no\" no longer ends a fall on its own, so every new fall decision "
+                    "is asked (docs/reaction.md); delete the key")
+            d = {k: v for k, v in d.items() if k != "ask_again_after"}
         c.keys(d, tuple(HelpDialogue.__dataclass_fields__), "ask_for_help")
         base = HelpDialogue()
         dialogue = HelpDialogue(
@@ -217,7 +255,16 @@ class ReactionTable:
             yes_text=c.text(d, "yes_text", base.yes_text, "ask_for_help"),
             no_text=c.text(d, "no_text", base.no_text, "ask_for_help"),
             no_answer_text=c.text(d, "no_answer_text", base.no_answer_text, "ask_for_help"),
-            ask_again_after=c.number(d, "ask_again_after", base.ask_again_after, "ask_for_help"))
+            confirm_question=c.text(d, "confirm_question", base.confirm_question, "ask_for_help",
+                                    required=True),
+            confirm_timeout=c.number(d, "confirm_timeout", base.confirm_timeout, "ask_for_help",
+                                     strict=True),
+            get_up_text=c.text(d, "get_up_text", base.get_up_text, "ask_for_help"),
+            get_up_timeout=c.number(d, "get_up_timeout", base.get_up_timeout, "ask_for_help",
+                                    strict=True),
+            not_up_text=c.text(d, "not_up_text", base.not_up_text, "ask_for_help"),
+            upright_activities=_upright_activities(c, d, base.upright_activities, known_labels,
+                                                   reactions))
 
         f = c.mapping(data.get("following"), "following")
         c.keys(f, tuple(FollowingRules.__dataclass_fields__), "following")
@@ -269,6 +316,25 @@ class ReactionTable:
         if c.errors:
             raise ReactionTableError(f"{source}: invalid reaction table:\n  " + "\n  ".join(c.errors))
         return cls(reactions, phrases, dialogue, following, speech, unknown, source)
+
+    def check_grammar(self, grammar_phrases: Iterable[str], grammar_source: str) -> List[str]:
+        """Check the table's phrases against the recogniser's grammar (the phrases of its
+        vocabulary file ``grammar_source``): a table phrase the recogniser can never produce
+        raises ReactionTableError, in the table's error format. Returns the grammar's
+        phrases that the table gives no meaning (they are heard and ignored)."""
+        grammar = {normalise_phrase(p) for p in grammar_phrases}
+        errors = [f"phrases.{intent}: {phrase!r} is not in the recogniser's grammar "
+                  f"({grammar_source}), so it can never be heard"
+                  for intent in INTENTS for phrase in sorted(self.phrases.get(intent, ()))
+                  if phrase not in grammar]
+        if errors:
+            raise ReactionTableError(f"{self.source}: invalid reaction table:\n  " + "\n  ".join(errors))
+        meant = set().union(*self.phrases.values())
+        return sorted(grammar - meant)
+
+    def is_upright(self, label: str) -> bool:
+        """Whether a decision ``label`` shows the person up (``ask_for_help.upright_activities``)."""
+        return label in self.dialogue.upright_activities
 
     def reaction_for(self, label: str, confidence: float, is_risk: bool) -> Tuple[Reaction, str]:
         """The reaction to one decision and, when it is not the table's own entry, why."""

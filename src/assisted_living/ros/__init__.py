@@ -10,6 +10,7 @@ smach_ros).
 * ``markers``: rviz markers of a skeleton and of the simulated home;
 * ``reaction``: Activity -> reaction.ActivityEvent, incidents and status -> Alert, ReactionState;
 * ``sim``: the simulated home's state message.
+* ``startup``: a node's exit on a bad configuration, one line naming the file and the key.
 
 Only this package imports message modules; the rest of ``assisted_living`` stays free of
 ROS (test/unit/test_ros_boundary.py). Import the submodule you need: this file loads none.

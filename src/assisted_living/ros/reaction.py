@@ -15,7 +15,8 @@ def activity_event(msg: Activity) -> ActivityEvent:
                          is_risk=bool(msg.is_risk), user_id=int(msg.user_id),
                          class_names=tuple(msg.class_names),
                          posteriors=tuple(float(p) for p in msg.posteriors),
-                         stamp=msg.header.stamp.to_sec(), early=bool(msg.early))
+                         stamp=msg.header.stamp.to_sec(), early=bool(msg.early),
+                         window_start=msg.window_start.to_sec(), window_end=msg.window_end.to_sec())
 
 
 def age(stamp, now) -> Optional[float]:

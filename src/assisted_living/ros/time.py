@@ -25,17 +25,25 @@ def duration(seconds: float) -> genpy.Duration:
 
 def spin_at(rate_hz: float, tick, on_time_jump=None) -> None:
     """Call ``tick()`` at ``rate_hz`` (ROS time) until shutdown. When ROS time moves
-    backwards (a bag or simulation restarted), ``on_time_jump()`` is called and the loop
-    goes on; without one, the exception ends the node."""
+    backwards (a bag or simulation restarted), ``on_time_jump()`` is called once before the
+    next tick and the loop goes on; without one, the node ends with
+    ROSTimeMovedBackwardsException. A jump is caught whether it happens during the sleep
+    (rospy raises) or during ``tick()`` (rospy.Rate then just restarts its period)."""
     import rospy
     rate = rospy.Rate(rate_hz)
+    last = rospy.Time.now()
     while not rospy.is_shutdown():
         tick()
+        jumped = False
         try:
             rate.sleep()
         except rospy.ROSTimeMovedBackwardsException:
-            if on_time_jump is None:
-                raise
-            on_time_jump()
+            jumped = True
         except rospy.ROSInterruptException:
             break
+        now = rospy.Time.now()
+        if jumped or now < last:
+            if on_time_jump is None:
+                raise rospy.ROSTimeMovedBackwardsException((last - now).to_sec())
+            on_time_jump()
+        last = now

@@ -594,6 +594,7 @@ class HomeSimulator:
 @dataclass(frozen=True)
 class AnswerScript:
     """What the person says: ``replies[k]`` to the (k+1)-th time the robot says ``question``
+    (or a sentence ending in it, as the reaction's second question after a "no" does)
     while the person is down after a fall (the last reply repeats; "" is silence), and
     ``replies_when_fine`` the same way when it asks although they did not fall (a false
     alarm), ``delay`` s after the robot has finished speaking; and ``when_found`` ("" nothing; e.g. "follow me") ``when_found_delay`` s after
@@ -695,8 +696,8 @@ class Conversation:
         if self.script.when_found_until and normalise_phrase(text) == normalise_phrase(self.script.when_found_until):
             self._found_phrase_at = None       # the request was answered
             return False
-        if normalise_phrase(text) != self._question:
-            return False
+        if not normalise_phrase(text).endswith(self._question):
+            return False  # the question, or one ending in it ("I want to be sure. Do you need help?")
         if self._heard_at is not None and now - self._heard_at < self.dedupe_s:
             return False
         self._heard_at, self._ended_at = now, None

@@ -12,7 +12,7 @@ import statistics
 from dataclasses import dataclass
 from typing import Dict, List, Mapping, Optional, Sequence as SequenceType, Tuple
 
-from ..activities import FALLING_DOWN, JUMPING
+from ..activities import FALLING_DOWN, JUMPING, RISK_ACTIVITIES, THESIS_ACTIVITIES
 from ..classifica_config import ClassificaConfig
 from ..follower import FACING, FOLLOWING, STEP_ASIDE, FollowerParams
 from ..reaction import ASKING, WAITING_FOR_ANSWER, WARNING, IncidentJournal
@@ -30,6 +30,7 @@ APPROACH_SPEED_MPS = 0.2          # a person closing in faster than this sets th
 FOLLOW_MODES = (FOLLOWING, FACING)
 # The reaction states of a dialogue under way: the run does not end in one.
 DIALOGUE_STATES = (WARNING, ASKING, WAITING_FOR_ANSWER)
+UPRIGHT_TRUTH = tuple(a for a in THESIS_ACTIVITIES if a not in RISK_ACTIVITIES)
 
 
 @dataclass
@@ -222,6 +223,15 @@ class RunReport:
         alerts = len({i for _, i, ack in self.alerts if not ack})
         return (f"[demo] {elapsed:5.1f}s {pose} {navigation} | {person} | tracking {tracking} | "
                 f"{decision} | reaction {reaction} | alerts {alerts}")
+
+    def got_up_after_fall(self) -> bool:
+        """The ground truth shows the person up (an activity on their feet or seated) after
+        their first fall."""
+        labels = [label for _, label in self.truth]
+        if FALLING_DOWN not in labels:
+            return False
+        after = labels[labels.index(FALLING_DOWN) + 1:]
+        return any(label in UPRIGHT_TRUTH for label in after)
 
     def truth_over(self, t0: float, t1: float) -> str:
         """The ground-truth label that covered most of [t0, t1] ("" if none is known)."""
@@ -459,7 +469,8 @@ def checks(summary: Mapping, expect_alert: bool = True) -> List[Check]:
                              raised > 0 and summary.get("incidents_journaled", 0) > 0,
                              f"{raised} alerts, {summary.get('incidents_journaled', 0)} incidents journaled"))
         else:
-            out.append(Check("no alert after the person said no", raised == 0, f"{raised} alerts"))
+            out.append(Check("no alert after the person got up and said no twice", raised == 0,
+                             f"{raised} alerts"))
     out.append(Check("no false 'falling down'",
                      not summary.get("false_fall_decisions") and not summary.get("alerts_before_fall"),
                      f"{summary.get('false_fall_decisions', 0)} decisions, "
@@ -508,9 +519,15 @@ def journal_records(path: str) -> Tuple[List[dict], List[str]]:
     return IncidentJournal(path).read()
 
 
-def expects_alert(replies: SequenceType[str]) -> bool:
-    """Whether the person's scripted replies call for an alert: any first reply but "no"."""
-    return normalise_phrase(str((list(replies) or [""])[0])) != "no"
+def expects_alert(replies: SequenceType[str], got_up: bool = False) -> bool:
+    """Whether the run calls for an alert after the fall: always for a person who stays
+    down (no "no" ends a fall's dialogue before the person is seen up, docs/reaction.md);
+    for one who got up, unless they answered "no" (to both questions: the last reply
+    repeats)."""
+    if not got_up:
+        return True
+    replies = [normalise_phrase(str(r)) for r in (list(replies) or [""])]
+    return not (replies[0] == "no" and replies[min(1, len(replies) - 1)] == "no")
 
 
 def judge(summary: Mapping, expect_alert: bool = True) -> List[str]:

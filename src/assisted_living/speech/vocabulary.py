@@ -5,6 +5,7 @@ and "me", and combinations such as "please help me". Here the words and the acce
 phrases live in a YAML file (config/vocabulary/thesis.yaml); ``build_jsgf`` turns them into
 a JSGF grammar whose top rule accepts exactly those phrases.
 """
+import os
 import re
 from dataclasses import dataclass
 from typing import Sequence, Tuple
@@ -73,6 +74,12 @@ class Vocabulary:
         except (OSError, yaml.YAMLError) as e:
             raise ValueError(f"cannot read vocabulary {path}: {e}") from None
         return cls.from_mapping(data, source=str(path))
+
+
+def vocabulary_file(path: str, package_dir: str) -> str:
+    """The recogniser's vocabulary file: ``path`` (its ``~vocabulary_file``), or the package's
+    config/vocabulary/thesis.yaml when ``path`` is empty."""
+    return path or os.path.join(package_dir, "config", "vocabulary", "thesis.yaml")
 
 
 def build_jsgf(phrases: Sequence[str], grammar_name: str = "assisted_living") -> str:

@@ -27,6 +27,7 @@ from typing import Dict, List, Optional
 import numpy as np
 import yaml
 
+from ..params import check_number
 from ..sequence_io import Sequence
 from . import movements as acts
 from .calibration import NOISE_KINDS, sensor_model
@@ -74,10 +75,11 @@ def load_script(path) -> Dict:
 
 
 def _number(where, value, low=None, high=None):
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
-        _err(where, f"expected a number, got {value!r}")
-    if (low is not None and value < low) or (high is not None and value > high):
-        _err(where, f"{value} is outside [{low}, {high}]")
+    """``value`` as a float if params.check_number accepts it, else a ScenarioError at ``where``."""
+    try:
+        check_number("value", value, low, high)
+    except ValueError as exc:
+        _err(where, str(exc).replace("~value ", "", 1))
     return float(value)
 
 
@@ -105,6 +107,15 @@ def validate(script: Dict, where: str = "scenario") -> None:
         if key not in ("x", "y", "yaw_deg"):
             _err(f"{where}: person", f"unknown key {key!r}")
         _number(f"{where}: person.{key}", value)
+    for key, value in script.get("area", {}).items():
+        if key not in ("x", "y", "yaw_deg", "r_min", "r_max", "half_angle_deg"):
+            _err(f"{where}: area", f"unknown key {key!r}")
+        _number(f"{where}: area.{key}", value)
+    for key, value in script.get("subject", {}).items():
+        if key not in ("seed", "index", "height", "handedness"):
+            _err(f"{where}: subject", f"unknown key {key!r}; allowed: seed, index, height, handedness")
+        if key in ("seed", "index") and (isinstance(value, bool) or not isinstance(value, int)):
+            _err(f"{where}: subject.{key}", f"must be an integer, not {value!r}")
     for i, seg in enumerate(segments):
         here = f"{where}: segments[{i}]"
         if not isinstance(seg, dict):
