@@ -621,7 +621,8 @@ class FollowerOutput:
 
 
 class ModeAnnouncer:
-    """The mode is published at every change and repeated every ``period`` s."""
+    """The mode is published at every change and repeated every ``period`` s; a clock that
+    went back (a replayed bag's loop) repeats it at once and counts from there."""
 
     def __init__(self, period: float = 1.0):
         self.period = period
@@ -631,7 +632,7 @@ class ModeAnnouncer:
     def update(self, mode: str, now: float) -> Tuple[bool, bool]:
         """(publish now, the mode changed)."""
         changed = mode != self.mode
-        publish = changed or now - self.last_time >= self.period
+        publish = changed or now - self.last_time >= self.period or now < self.last_time
         if publish:
             self.last_time = now
         self.mode = mode

@@ -9,7 +9,11 @@ updating; their last transforms stay in the tf buffer.
 This module turns tf into :class:`SkeletonFrame` objects with no ROS dependency. It reads a
 *joint source*: ``frame_names()``, every frame id tf knows, and ``latest(parent, child)``, the
 newest transform as ``(stamp_ns, translation, rotation)`` or None (``ros.tf.TfJointSource``
-wraps a ``tf2_ros.Buffer`` so).
+wraps a ``tf2_ros.Buffer`` so). A source may also have ``ticks(parent, child, after_ns)``:
+every transform of ``child`` in ``parent`` received stamped after ``after_ns``, in stamp order, from a :class:`TickLog`
+that the tf listener fills with each /tf message (None when it keeps none). With it, every
+tick of the followed user comes out, in order, whatever the poll timing; without it, only
+the newest tick at each poll (a poll late by more than one tracker period skips ticks).
 
 - :class:`TfSkeletonReader` reads one user's joints and assembles a frame in both frames of
   reference: the sensor frame, and the torso frame ``torso_<uid>`` (origin at the torso, axes
@@ -28,12 +32,14 @@ is missing or stale is dropped (:attr:`AssembleResult.reason` says why).
 """
 import math
 import re
+import threading
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Dict, List, Mapping, Optional, Sequence as SequenceType, Tuple
 
 import numpy as np
 
-from .params import config_from_params
+from .params import check_number, config_from_params
 from .skeleton import OPENNI15, JointModel
 
 DEFAULT_SENSOR_FRAME = "openni_depth_frame"
@@ -49,8 +55,15 @@ def seconds_to_ns(seconds: float) -> int:
 
 def is_fresh(stamp_ns: int, now_ns: int, lost_timeout_ns: int) -> bool:
     """The person-lost rule: a frame stamped ``stamp_ns`` still shows its user at ``now_ns``
-    while it is at most ``lost_timeout_ns`` old."""
-    return now_ns - stamp_ns <= lost_timeout_ns
+    while it is at most ``lost_timeout_ns`` old (and not from the future, :func:`is_future`)."""
+    return -lost_timeout_ns <= now_ns - stamp_ns <= lost_timeout_ns
+
+
+def is_future(stamp_ns: int, now_ns: int, lost_timeout_ns: int) -> bool:
+    """A frame stamped more than ``lost_timeout_ns`` after ``now_ns`` is from the future: a
+    tracker clock that is off. It is not trusted; and since tf keeps the newest stamp as the
+    latest transform, it would hide every later, good tick until the clock catches up."""
+    return stamp_ns - now_ns > lost_timeout_ns
 
 
 def quaternion_matrix(q) -> np.ndarray:
@@ -199,6 +212,10 @@ class TfSkeletonReader:
     def frame_name(self, joint_index: int, user_id: int) -> str:
         return f"{self.frame_prefix}{self.frame_bases[joint_index]}_{int(user_id)}"
 
+    def is_joint_frame(self, name: str) -> bool:
+        """Whether ``name`` is one of the tracker's joint frames (of any user)."""
+        return self._frame_pattern.match(name) is not None
+
     def discover_user_ids(self, source) -> List[int]:
         """Every user id that has at least one joint frame in tf, sorted."""
         ids = set()
@@ -279,6 +296,92 @@ class TfSkeletonReader:
         return self.assemble(self.sample_user(source, user_id), user_id, **kwargs)
 
 
+class TickLog:
+    """Every transform received of the tracker's joint frames, per frame in stamp order (the
+    last ``maxlen`` of each), for :meth:`SkeletonTracker.update` to read each tick exactly
+    once. tf's buffer keeps them too, but a lookup at a stamp interpolates between ticks,
+    which would hide a joint missing from one tick; this log holds each tick as received.
+
+    ``accept(child)``: which child frames to keep (default all; asked once per name); each is
+    kept per parent frame.
+    :meth:`add` ignores a transform not newer than the last kept one of its frame; whoever
+    restarts the tf buffer on a new timeline (time went back) calls :meth:`clear` first.
+    Thread-safe: the tf listener adds from its subscriber thread while the tracker reads.
+    """
+
+    def __init__(self, maxlen: int = 100, accept=None):
+        if int(maxlen) < 1:
+            raise ValueError(f"maxlen must be >= 1, not {maxlen}")
+        self.maxlen = int(maxlen)
+        self.accept = accept
+        self._lock = threading.Lock()
+        self._kept: Dict[str, deque] = {}
+        self._accepted: Dict[str, bool] = {}
+
+    def add(self, parent: str, child: str, stamp_ns: int, translation, rotation) -> None:
+        ok = self._accepted.get(child)
+        if ok is None:
+            ok = self._accepted[child] = self.accept is None or bool(self.accept(child))
+        if not ok:
+            return
+        key = (parent.lstrip("/"), child.lstrip("/"))
+        with self._lock:
+            kept = self._kept.get(key)
+            if kept is None:
+                kept = self._kept[key] = deque(maxlen=self.maxlen)
+            elif kept and stamp_ns <= kept[-1][0]:
+                return
+            kept.append((int(stamp_ns), tuple(translation), tuple(rotation)))
+
+    def ticks(self, parent: str, child: str, after_ns: Optional[int] = None) -> List[tuple]:
+        """``(stamp_ns, translation, rotation)`` of ``child`` in ``parent`` stamped after
+        ``after_ns`` (None: all kept), oldest first."""
+        with self._lock:
+            kept = self._kept.get((parent.lstrip("/"), child.lstrip("/")))
+            if not kept:
+                return []
+            if after_ns is None:
+                return list(kept)
+            out = []
+            for item in reversed(kept):
+                if item[0] <= after_ns:
+                    break
+                out.append(item)
+        out.reverse()
+        return out
+
+    def clear(self) -> None:
+        with self._lock:
+            self._kept.clear()
+
+
+def group_ticks(per_joint: SequenceType[SequenceType[tuple]], tolerance_ns: int
+                ) -> List[List[Optional[JointSample]]]:
+    """Joint transforms (one stamp-ordered list per joint) grouped into ticks, oldest first.
+
+    A tick starts at the oldest stamp not yet grouped and holds every transform up to
+    ``tolerance_ns`` later (``joint_sync_tolerance``: openni_tracker stamps each joint
+    separately, microseconds apart; its ticks are 33 ms apart). Each tick is one sample per
+    joint, None where the joint has no transform in it (the newest in the tick if several).
+    """
+    stamps = sorted({item[0] for items in per_joint for item in items})
+    bounds = []
+    for stamp in stamps:
+        if bounds and stamp - bounds[-1][0] <= tolerance_ns:
+            bounds[-1][1] = stamp
+        else:
+            bounds.append([stamp, stamp])
+    ticks = [[None] * len(per_joint) for _ in bounds]
+    for j, items in enumerate(per_joint):
+        k = 0
+        for stamp_ns, translation, rotation in items:
+            while stamp_ns > bounds[k][1]:
+                k += 1
+            ticks[k][j] = JointSample(stamp_ns, np.array(translation, dtype=float),
+                                      np.array(rotation, dtype=float))
+    return ticks
+
+
 def choose_user(current: Optional[int], candidates: Mapping[int, float],
                 pinned: Optional[int] = None) -> Optional[int]:
     """The user policy: which visible user the skeleton stream follows.
@@ -315,21 +418,41 @@ class TrackingStatus:
 class TrackerUpdate:
     """The outcome of one :meth:`SkeletonTracker.update`: a new frame, state changes, warnings."""
 
-    frame: Optional[SkeletonFrame] = None
+    frames: List[SkeletonFrame] = field(default_factory=list)
+    """The new ticks of the followed user, in stamp order (at most one from a source
+    without ``ticks``)."""
     changes: List[TrackingStatus] = field(default_factory=list)
     warnings: List[str] = field(default_factory=list)
+    clear_source: bool = False
+    """Frames from the future (:func:`is_future`) are in the joint source: the caller must
+    clear it (tf_listener clears its tf buffer and tick log); they are ignored meanwhile."""
+
+    @property
+    def frame(self) -> Optional[SkeletonFrame]:
+        """The newest of :attr:`frames`, or None."""
+        return self.frames[-1] if self.frames else None
 
 
 class SkeletonTracker:
     """Follows one user through tf: user choice, the person-lost rule, new ticks.
 
     Call :meth:`update` often (faster than the tracker's rate); each new tick of the followed
-    user comes out once. A user is visible while its torso frame is fresh (:func:`is_fresh`
+    user comes out once. From a source with ``ticks`` (a :class:`TickLog`), every tick newer
+    than the last one that came out does, in stamp order, however late the poll; a tick
+    followed by a newer one is complete, only the newest may wait ``settle_time``. A user
+    followed after another one (or after its own loss) starts with its first tick stamped
+    over ``lost_timeout`` after the last one that came out (the old user's LOST stands
+    between the two streams); the first user, and the user after a time jump, with its first
+    logged tick. A user is visible while its torso frame is fresh (:func:`is_fresh`
     with ``lost_timeout`` seconds); the followed user stays tracked while any of its joints is
     (ticks without a fresh torso are dropped with a warning) and is lost when none is.
     ``pinned_user_id`` (0 = none) restricts the stream to one openni_tracker user id.
     ``settle_time`` (s) is how long a half-arrived tick may wait for its other joints,
     counted from when the tracker first sees it (not from its stamp: transport delays vary).
+    Frames stamped in the future (:func:`is_future`) are never used: the update asks for the
+    source to be cleared (``clear_source``), and the followed user stays tracked meanwhile
+    while its last good tick is fresh. When ``now_ns`` goes backwards, the stamps seen so
+    far are forgotten: the next tick comes out whatever its stamp.
     """
 
     def __init__(self, reader: TfSkeletonReader, lost_timeout: float = 0.3,
@@ -352,8 +475,12 @@ class SkeletonTracker:
         self.last_user_id = 0
         self.visible_user_ids: Tuple[int, ...] = ()
         self._handled_ns: Optional[int] = None
+        self._published_ns: Optional[int] = None   # newest tick that came out, any user
+        self._resume_ns: Optional[int] = None      # a newly followed user's ticks start after
         self._pending_newest: Optional[int] = None
         self._pending_since = 0
+        self._last_good_ns: Optional[int] = None   # newest good tick of the followed user
+        self._last_now_ns: Optional[int] = None
         self.status = TrackingStatus(LOST, 0, (), "no user yet", 0)
 
     def visible_users(self, source, now_ns: int) -> Dict[int, float]:
@@ -371,16 +498,46 @@ class SkeletonTracker:
         self.status = TrackingStatus(state, int(user_id), self.visible_user_ids, reason, now_ns)
         update.changes.append(self.status)
 
+    def future_frames(self, source, now_ns: int) -> List[str]:
+        """Why the source holds frames from the future (one text per user), or []."""
+        out = []
+        for uid in self.reader.discover_user_ids(source):
+            samples = (self.reader.sample_user(source, uid) if uid == self.user_id
+                       else [self.reader.sample_torso(source, uid)])
+            newest = self.reader.newest_stamp(samples)
+            if newest is not None and is_future(newest, now_ns, self.lost_timeout_ns):
+                out.append(f"user {uid}'s frames are stamped {(newest - now_ns) / NS_PER_S:.2f} s "
+                           "after the clock (the tracker's clock is off, or time went back): "
+                           "dropped")
+        return out
+
     def update(self, source, now_ns: int) -> TrackerUpdate:
         """One poll of the joint ``source`` (see the module docstring) at ``now_ns``."""
         out = TrackerUpdate()
+        if self._last_now_ns is not None and now_ns < self._last_now_ns:
+            # the clock went back (a bag looped, a simulation restarted): every stamp seen so
+            # far is from the old timeline. The followed user is kept if the new timeline
+            # shows it (its frames restart the consumers' streams: their stamps go back), and
+            # lost by the usual rule if not. No LOST here: it would race the first new frame
+            # to the consumers, on another topic, and make replays differ.
+            self._handled_ns = self._pending_newest = self._last_good_ns = None
+            self._published_ns = self._resume_ns = None
+        self._last_now_ns = now_ns
+        future = self.future_frames(source, now_ns)
+        if future:
+            out.warnings += future
+            out.clear_source = True
+            return out
         visible = self.visible_users(source, now_ns)
         samples = None
         if self.user_id is not None and self.user_id not in visible:
             # torso stale or gone: the followed user stays tracked while any joint is fresh
-            # (its ticks are dropped with a warning), and is lost when all are stale
+            # (its ticks are dropped with a warning), or its last good tick is (the source was
+            # cleared of frames from the future), and is lost when all are stale
             samples = self.reader.sample_user(source, self.user_id)
             newest = self.reader.newest_stamp(samples)
+            if newest is None or (self._last_good_ns is not None and self._last_good_ns > newest):
+                newest = self._last_good_ns
             if newest is not None and is_fresh(newest, now_ns, self.lost_timeout_ns):
                 visible[self.user_id] = math.inf
         visible_ids = tuple(sorted(visible))
@@ -392,9 +549,12 @@ class SkeletonTracker:
             self._change(out, LOST, self.user_id, f"user {self.user_id}: frames older than "
                          f"{seconds:.2f} s", now_ns)
             self.last_user_id, self.user_id, self._handled_ns = self.user_id, None, None
+            self._last_good_ns = None
         if chosen is not None and self.user_id is None:
             self.user_id = chosen
-            self._handled_ns = None
+            self._handled_ns = self._last_good_ns = None
+            self._resume_ns = (None if self._published_ns is None   # logged ticks only
+                               else self._published_ns + self.lost_timeout_ns)
             self.visible_user_ids = visible_ids
             why = (f"pinned user {chosen}" if self.pinned_user_id else
                    f"user {chosen}, closest of {list(visible_ids)}" if len(visible_ids) > 1
@@ -408,6 +568,11 @@ class SkeletonTracker:
             self._change(out, self.state, self.user_id or self.last_user_id, reason, now_ns)
         if self.user_id is None:
             return out
+        if getattr(source, "ticks", None) is not None:
+            per_joint = self._logged_ticks(source)
+            if per_joint is not None:
+                self._take_ticks(out, per_joint, now_ns)
+                return out
         if samples is None or self.user_id != chosen_before:
             samples = self.reader.sample_user(source, self.user_id)
         newest = self.reader.newest_stamp(samples)
@@ -420,10 +585,46 @@ class SkeletonTracker:
         if result.pending:
             return out
         self._handled_ns = result.newest_ns
+        self._take(out, result)
+        return out
+
+    def _take(self, out: TrackerUpdate, result: AssembleResult) -> None:
         if result.dropped:
             out.warnings.append(result.reason)
-        out.frame = result.frame
-        return out
+        if result.frame is not None:
+            out.frames.append(result.frame)
+            self._last_good_ns = self._published_ns = result.frame.stamp_ns
+
+    def _logged_ticks(self, source) -> Optional[List[List[tuple]]]:
+        """The followed user's joint transforms newer than the last handled or published
+        tick, one list per joint; None when the source keeps no tick log."""
+        floors = [ns for ns in (self._handled_ns, self._published_ns, self._resume_ns)
+                  if ns is not None]
+        after = max(floors) if floors else None
+        per_joint = []
+        for j in range(self.reader.model.n_joints):
+            items = source.ticks(self.reader.sensor_frame, self.reader.frame_name(j, self.user_id),
+                                 after)
+            if items is None:
+                return None
+            per_joint.append(items)
+        return per_joint
+
+    def _take_ticks(self, out: TrackerUpdate, per_joint, now_ns: int) -> None:
+        """Every logged tick in stamp order; the newest, if joints are missing from it, waits
+        up to ``settle_time`` from its first sight (openni_tracker sends joints one by one)."""
+        ticks = group_ticks(per_joint, self.reader.sync_tolerance_ns)
+        for k, samples in enumerate(ticks):
+            newest = self.reader.newest_stamp(samples)
+            if k == len(ticks) - 1 and any(s is None for s in samples):
+                first = min(s.stamp_ns for s in samples if s is not None)
+                if first != self._pending_newest:
+                    self._pending_newest, self._pending_since = first, now_ns
+                if now_ns - self._pending_since < self.settle_ns:
+                    return
+            result = self.reader.assemble(samples, self.user_id)
+            self._handled_ns = newest
+            self._take(out, result)
 
 
 def sides_look_swapped(frame: SkeletonFrame) -> Optional[bool]:
@@ -457,6 +658,7 @@ class ListenerConfig:
     joint_sync_tolerance: float = 0.01
     settle_time: float = 0.01
     pinned_user_id: int = 0
+    tick_history: float = 1.0
     state_period: float = 1.0
     publish_markers: bool = True
     warning_period: float = 5.0
@@ -466,16 +668,10 @@ class ListenerConfig:
         """From a ``~`` parameter dict; unknown or bad values raise ValueError with the name."""
         cfg = config_from_params(cls, params)
         for name in ("tracker_rate", "poll_rate", "lost_timeout", "joint_sync_tolerance",
-                     "state_period", "warning_period"):
-            value = getattr(cfg, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
-                raise ValueError(f"~{name} must be a number > 0, not {value!r}")
-        if not isinstance(cfg.settle_time, (int, float)) or cfg.settle_time < 0:
-            raise ValueError(f"~settle_time must be a number >= 0, not {cfg.settle_time!r}")
-        if isinstance(cfg.pinned_user_id, bool) or not isinstance(cfg.pinned_user_id, int) \
-                or cfg.pinned_user_id < 0:
-            raise ValueError(f"~pinned_user_id must be an integer >= 0 (0: none), "
-                             f"not {cfg.pinned_user_id!r}")
+                     "tick_history", "state_period", "warning_period"):
+            check_number(name, getattr(cfg, name), 0, strict=True)
+        check_number("settle_time", cfg.settle_time, 0)
+        check_number("pinned_user_id", cfg.pinned_user_id, 0, integer=True)   # 0: none
         if not isinstance(cfg.joint_frames, dict):
             raise ValueError(f"~joint_frames must be a mapping joint -> frame name")
         if cfg.poll_rate < cfg.tracker_rate:
@@ -494,3 +690,9 @@ class ListenerConfig:
         reader = TfSkeletonReader(self.sensor_frame, OPENNI15, self.joint_frames, self.sides,
                                   self.frame_prefix, self.joint_sync_tolerance)
         return SkeletonTracker(reader, self.lost_timeout, self.pinned_user_id, self.settle_time)
+
+    def make_tick_log(self, reader: TfSkeletonReader) -> TickLog:
+        """The log of ``reader``'s joint frames: ``tick_history`` s of ticks at
+        ``tracker_rate`` per joint (a poll later than that loses the oldest)."""
+        return TickLog(int(math.ceil(self.tick_history * self.tracker_rate)) + 1,
+                       accept=reader.is_joint_frame)

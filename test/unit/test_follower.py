@@ -508,6 +508,10 @@ def test_the_mode_is_announced_on_change_and_repeated():
     assert announcer.update(HOLD, 0.5) == (False, False)
     assert announcer.update(HOLD, 1.0) == (True, False)
     assert announcer.update(FACING, 1.2) == (True, True)
+    # a replayed bag's clock goes back: repeated at once, then every period from there
+    assert announcer.update(FACING, 0.1) == (True, False)
+    assert announcer.update(FACING, 0.6) == (False, False)
+    assert announcer.update(FACING, 1.1) == (True, False)
 
 
 def test_estimates_only_from_fresh_data_and_while_moving():

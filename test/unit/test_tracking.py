@@ -14,7 +14,8 @@ from assisted_living.ros.skeleton import (skeleton_from_msg, skeleton_to_msg, st
 from assisted_living.ros.tf import TfJointSource
 from assisted_living.ros.time import to_time as ros_time
 from assisted_living.tracking import (LOST, NS_PER_S, TRACKED, ListenerConfig, SkeletonTracker,
-                                      TfSkeletonReader, TrackingStatus, choose_user, is_fresh,
+                                      TfSkeletonReader, TickLog, TrackingStatus, choose_user,
+                                      group_ticks, is_fresh,
                                       matrix_quaternion, quaternion_matrix, sides_look_swapped,
                                       tracker_frame_bases)
 from skeleton_fixtures import walking_in_place
@@ -46,10 +47,19 @@ def fill(buffer, uid, positions, rotation, stamp_ns, skip=(), bases=OPENNI15.joi
 
 
 class Source(TfJointSource):
-    """The tracker's joint source over a buffer that the tests fill."""
+    """The tracker's joint source over a buffer that the tests fill, logging every transform
+    as tf_listener's RestartingListener does (``logged=False``: the buffer only)."""
+
+    def __init__(self, buffer, logged=True):
+        super().__init__(buffer, TickLog(30) if logged else None)
 
     def set_transform(self, msg, authority):
         self.buffer.set_transform(msg, authority)
+        if self.tick_log is not None:
+            t, r = msg.transform.translation, msg.transform.rotation
+            self.tick_log.add(msg.header.frame_id, msg.child_frame_id,
+                              msg.header.stamp.secs * NS_PER_S + msg.header.stamp.nsecs,
+                              (t.x, t.y, t.z), (r.x, r.y, r.z, r.w))
 
 
 def new_buffer():
@@ -363,3 +373,125 @@ def test_tracking_state_message_round_trip():
     assert status_from_msg(msg) == status and status_from_msg(msg).tracked
     lost = status_from_msg(status_to_msg(TrackingStatus(LOST, 3, (), "gone", T0)))
     assert lost.state == LOST and not lost.tracked
+
+
+def test_every_logged_tick_comes_out_once_in_order_however_late_the_poll():
+    seq = walking_in_place(5)
+    buffer = new_buffer()
+    tracker = _tracker(settle_time=0.01)
+    stamps = [T0 + k * TICK for k in range(5)]
+    for k, stamp in enumerate(stamps):            # five ticks arrive before one (late) poll
+        fill(buffer, 1, seq.positions[k], [0, 0, 0, 1], stamp)
+    out = tracker.update(buffer, stamps[-1] + 1000)
+    assert [f.stamp_ns for f in out.frames] == stamps        # exact stamps, oldest first
+    assert out.frame is out.frames[-1] and [c.state for c in out.changes] == [TRACKED]
+    for k, frame in enumerate(out.frames):
+        assert frame.valid.all()
+        np.testing.assert_allclose(frame.positions, seq.positions[k], rtol=0, atol=1e-9)
+    assert tracker.update(buffer, stamps[-1] + 2000).frames == []     # polled again: nothing
+    # without a tick log the same poll sees the newest tick only (the defect of a late poll)
+    plain = Source(tf2_ros.Buffer(debug=False), logged=False)
+    for k, stamp in enumerate(stamps):
+        fill(plain, 1, seq.positions[k], [0, 0, 0, 1], stamp)
+    assert len(_tracker().update(plain, stamps[-1] + 1000).frames) == 1
+
+
+def test_irregular_polls_give_each_tick_exactly_once():
+    seq = walking_in_place(1)
+    buffer = new_buffer()
+    tracker = _tracker(settle_time=0.01)
+    rng = np.random.default_rng(3)
+    seen, k = [], 0
+    for _ in range(40):
+        for _ in range(int(rng.integers(0, 4))):  # 0-3 ticks between two polls
+            fill(buffer, 1, seq.positions[0], [0, 0, 0, 1], T0 + k * TICK)
+            k += 1
+        seen += [f.stamp_ns for f in tracker.update(buffer, T0 + k * TICK).frames]
+    assert seen == [T0 + i * TICK for i in range(k)]
+
+
+def test_a_tick_followed_by_a_newer_one_is_complete_the_newest_waits():
+    seq = walking_in_place(3)
+    buffer = new_buffer()
+    tracker = _tracker(settle_time=0.05)
+    lower = [OPENNI15.index(j) for j in ("left_hip", "right_hip", "left_knee", "right_knee",
+                                         "left_foot", "right_foot")]
+    fill(buffer, 1, seq.positions[0], [0, 0, 0, 1], T0, skip=lower)          # upper body only
+    fill(buffer, 1, seq.positions[1], [0, 0, 0, 1], T0 + TICK)
+    fill(buffer, 1, seq.positions[2], [0, 0, 0, 1], T0 + 2 * TICK, skip=lower)
+    out = tracker.update(buffer, T0 + 2 * TICK + 1000)
+    # tick 0 is published at once, its legs invalid (not interpolated from tick 1); tick 2 is
+    # the newest and half there: it waits settle_time from its first sight
+    assert [f.stamp_ns for f in out.frames] == [T0, T0 + TICK]
+    assert out.frames[0].valid.sum() == 15 - len(lower) and not out.frames[0].valid[lower].any()
+    assert np.all(out.frames[0].positions[lower] == 0) and out.frames[1].valid.all()
+    assert tracker.update(buffer, T0 + 2 * TICK + NS_PER_S // 50).frames == []
+    late = tracker.update(buffer, T0 + 2 * TICK + NS_PER_S // 10).frames
+    assert [f.stamp_ns for f in late] == [T0 + 2 * TICK] and late[0].valid.sum() == 9
+
+
+def test_ticks_group_joints_stamped_apart_and_ticks_without_torso_are_dropped():
+    # openni_tracker stamps each joint separately, microseconds apart
+    per_joint = [[(T0 + j * 1000, (1.0, 0, 0), (0, 0, 0, 1)), (T0 + TICK + j * 1000, (2.0, 0, 0),
+                   (0, 0, 0, 1))] for j in range(15)]
+    per_joint[4] = per_joint[4][1:]                # joint 4 absent from the first tick
+    ticks = group_ticks(per_joint, NS_PER_S // 100)
+    assert len(ticks) == 2 and ticks[0][4] is None and ticks[1][4].translation[0] == 2.0
+    assert [s.stamp_ns for s in ticks[1]] == [T0 + TICK + j * 1000 for j in range(15)]
+    seq = walking_in_place(1)
+    buffer = new_buffer()
+    tracker = _tracker(settle_time=0.0)
+    fill(buffer, 1, seq.positions[0], [0, 0, 0, 1], T0)
+    fill(buffer, 1, seq.positions[0], [0, 0, 0, 1], T0 + TICK, skip=(TORSO,))
+    fill(buffer, 1, seq.positions[0], [0, 0, 0, 1], T0 + 2 * TICK)
+    out = tracker.update(buffer, T0 + 2 * TICK + 1000)
+    assert [f.stamp_ns for f in out.frames] == [T0, T0 + 2 * TICK]
+    assert len(out.warnings) == 1 and "torso of user 1 missing" in out.warnings[0]
+
+
+def test_after_time_goes_back_the_new_timeline_comes_out_from_its_first_tick():
+    seq = walking_in_place(1)
+    buffer = new_buffer()
+    tracker = _tracker()
+    late = T0 + 100 * NS_PER_S
+    fill(buffer, 1, seq.positions[0], [0, 0, 0, 1], late)
+    assert len(tracker.update(buffer, late + 1000).frames) == 1
+    buffer.buffer.clear()                          # what the listener does on a new timeline
+    buffer.tick_log.clear()
+    for k in range(3):
+        fill(buffer, 1, seq.positions[0], [0, 0, 0, 1], T0 + k * TICK)
+    out = tracker.update(buffer, T0 + 2 * TICK + 1000)
+    assert [f.stamp_ns for f in out.frames] == [T0 + k * TICK for k in range(3)]
+
+
+def test_tick_log_keeps_newer_transforms_per_frame_bounded():
+    log = TickLog(3, accept=TfSkeletonReader().is_joint_frame)
+    for k in (0, 1, 1, 0, 2, 3):                   # a repeat and an older stamp are ignored
+        log.add(SENSOR, "torso_1", T0 + k * TICK, (k, 0, 0), (0, 0, 0, 1))
+    log.add(SENSOR, "base_link", T0, (0, 0, 0), (0, 0, 0, 1))       # not a joint frame
+    assert [t[0] for t in log.ticks(SENSOR, "torso_1")] == [T0 + k * TICK for k in (1, 2, 3)]
+    assert [t[0] for t in log.ticks("/" + SENSOR, "torso_1", T0 + TICK)] == [T0 + 2 * TICK, T0 + 3 * TICK]
+    assert log.ticks(SENSOR, "base_link") == [] and log.ticks("odom", "torso_1") == []
+    log.clear()
+    assert log.ticks(SENSOR, "torso_1") == []
+    with pytest.raises(ValueError):
+        TickLog(0)
+
+
+def test_a_newly_followed_user_starts_lost_timeout_after_the_last_tick():
+    near = walking_in_place(1, distance=1.5)
+    far = walking_in_place(1, distance=3.0)
+    buffer = new_buffer()
+    tracker = _tracker(lost_timeout=0.3)
+    for k in range(3):
+        fill(buffer, 1, near.positions[0], [0, 0, 0, 1], T0 + k * TICK)
+        fill(buffer, 2, far.positions[0], [0, 0, 0, 1], T0 + k * TICK)
+        assert [f.user_id for f in tracker.update(buffer, T0 + k * TICK + 1).frames] == [1]
+    for k in range(3, 20):                         # user 1 left after tick 2; one late poll
+        fill(buffer, 2, far.positions[0], [0, 0, 0, 1], T0 + k * TICK)
+    out = tracker.update(buffer, T0 + 19 * TICK + 1)
+    assert [(c.state, c.user_id) for c in out.changes] == [(LOST, 1), (TRACKED, 2)]
+    stamps = [f.stamp_ns for f in out.frames]
+    # user 2's ticks from over lost_timeout after user 1's last one, in order (not its backlog)
+    assert stamps == [T0 + k * TICK for k in range(20) if T0 + k * TICK > T0 + 2 * TICK + 0.3 * NS_PER_S]
+    assert {f.user_id for f in out.frames} == {2} and len(stamps) == 8

@@ -42,12 +42,82 @@ def transform_from_msg(msg: TransformStamped) -> Transform:
                      (r.x, r.y, r.z, r.w))
 
 
-class TfListener:
-    """A tf2 buffer of ``cache_s`` seconds, filled by a listener (tf2_ros.TransformListener)."""
+class RestartingListener(tf2_ros.TransformListener):
+    """tf2_ros's listener, which clears its buffer when ROS time moves back; but it does so
+    at the first message after its clock went back, and `rosbag play --loop` sends a loop's
+    first message before its /clock goes back: that message was lost (older than the cache,
+    or cleared with the old loop). This one also restarts the buffer when a frame comes
+    stamped more than ``restart_s`` before that frame's newest stamp (a new timeline), and
+    then does not clear it again when the clock follows.
 
-    def __init__(self, cache_s: float = 10.0):
+    With a ``tick_log`` (tracking.TickLog) it also logs every transform it receives there,
+    and clears the log with the buffer: the tracker then reads every tick, not only the
+    newest one at each poll."""
+
+    def __init__(self, buffer, restart_s: float = 1.0, tick_log=None):
+        self.tick_log = tick_log
+        self.restart_ns = int(restart_s * 1e9)
+        self.newest_ns = {}          # child frame -> newest stamp received
+        self.restarted_ns = None     # the first stamp of a timeline restarted by stamps
+        super().__init__(buffer)
+
+    def check_for_reset(self):
+        pass                         # done in callback, which sees the stamps
+
+    def callback(self, data):
+        stamps = {t.child_frame_id: to_ns(t.header.stamp) for t in data.transforms}
+        with self.last_update_lock:
+            now = rospy.Time.now()
+            back = [c for c, ns in stamps.items()
+                    if c in self.newest_ns and ns < self.newest_ns[c] - self.restart_ns]
+            if back:
+                self.buffer.clear()
+                self.clear_log()
+                self.newest_ns.clear()
+                self.restarted_ns = min(stamps.values())
+            elif now < self.last_update:
+                followed = (self.restarted_ns is not None
+                            and to_ns(now) >= self.restarted_ns - self.restart_ns)
+                if not followed:
+                    rospy.logwarn(f"Detected jump back in time of "
+                                  f"{(self.last_update - now).to_sec():f}s. Clearing TF buffer.")
+                    self.buffer.clear()
+                    self.clear_log()
+                    self.newest_ns.clear()
+                self.restarted_ns = None
+            elif self.restarted_ns is not None and stamps and \
+                    min(stamps.values()) > self.restarted_ns + self.restart_ns:
+                self.restarted_ns = None     # the stamps moved on without a clock jump
+            self.last_update = now
+            for child, ns in stamps.items():
+                self.newest_ns[child] = max(ns, self.newest_ns.get(child, ns))
+        who = data._connection_header.get("callerid", "default_authority")
+        log = self.tick_log
+        for transform in data.transforms:
+            self.buffer.set_transform(transform, who)
+            if log is not None:
+                t, r = transform.transform.translation, transform.transform.rotation
+                log.add(transform.header.frame_id, transform.child_frame_id,
+                        to_ns(transform.header.stamp), (t.x, t.y, t.z), (r.x, r.y, r.z, r.w))
+
+    def clear_log(self):
+        if self.tick_log is not None:
+            self.tick_log.clear()
+
+
+class TfListener:
+    """A tf2 buffer of ``cache_s`` seconds, filled by a listener (tf2_ros.TransformListener,
+    or with ``restart_on_old_stamps`` a :class:`RestartingListener`: for tf_listener, which
+    must not lose a replayed bag's first tick; its ``tick_log`` logs every transform)."""
+
+    def __init__(self, cache_s: float = 10.0, restart_on_old_stamps: bool = False,
+                 tick_log=None):
+        if tick_log is not None and not restart_on_old_stamps:
+            raise ValueError("a tick_log is filled by the restarting listener only")
+        self.tick_log = tick_log
         self.buffer = tf2_ros.Buffer(cache_time=rospy.Duration(cache_s))
-        self.listener = tf2_ros.TransformListener(self.buffer)
+        self.listener = (RestartingListener(self.buffer, tick_log=tick_log)
+                         if restart_on_old_stamps else tf2_ros.TransformListener(self.buffer))
 
     def latest(self, target: str, source: str, now=None, max_age: Optional[float] = None
                ) -> Transform:
@@ -85,7 +155,8 @@ class TfListener:
                  max_skew: Optional[float] = None) -> Tuple[float, float]:
         """(x, y) in ``target`` of a point of ``frame_id`` at ROS time ``stamp``, waiting up
         to ``timeout`` s for the transform at that stamp; with ``max_skew``, else the newest
-        transform if it is within that many seconds of the stamp."""
+        transform if it is within that many seconds of the stamp. ROS time going back during
+        the wait raises LookupError (the point's stamp is of the old timeline)."""
         point = PointStamped()
         point.header.frame_id, point.header.stamp = frame_id, stamp
         point.point.x, point.point.y, point.point.z = xyz
@@ -94,6 +165,9 @@ class TfListener:
             return out.point.x, out.point.y
         except tf2_ros.TransformException as exc:
             error = str(exc)
+        except rospy.ROSTimeMovedBackwardsException:   # tf2's wait sleeps in ROS time
+            raise LookupError(f"ROS time jumped back while waiting for {frame_id} -> {target}"
+                              ) from None
         if max_skew is None:
             raise LookupError(error)
         try:
@@ -116,20 +190,29 @@ class TfListener:
                 pose = self.buffer.transform(request, target, rospy.Duration(timeout))
             except tf2_ros.TransformException as exc:
                 raise LookupError(str(exc)) from None
+            except rospy.ROSTimeMovedBackwardsException:   # tf2's wait sleeps in ROS time
+                raise LookupError(f"ROS time jumped back while waiting for "
+                                  f"{pose.header.frame_id} -> {target}") from None
         p, q = pose.pose.position, pose.pose.orientation
         return Pose2D(p.x, p.y, yaw_from_quaternion(q.x, q.y, q.z, q.w))
 
     def clear(self) -> None:
-        self.buffer.clear()
+        with self.listener.last_update_lock:
+            self.buffer.clear()
+            if self.tick_log is not None:
+                self.tick_log.clear()
 
 
 class TfJointSource:
     """The tracker's view of a tf2 buffer (tracking.TfSkeletonReader's joint source):
     ``frame_names()`` and ``latest(parent, child)``, (stamp_ns, translation, rotation) or
-    None when tf has no such transform."""
+    None when tf has no such transform; with a ``tick_log`` (tracking.TickLog, filled by
+    :class:`RestartingListener`) also ``ticks(parent, child, after_ns)``, every transform
+    received after a stamp (None without a log)."""
 
-    def __init__(self, buffer):
+    def __init__(self, buffer, tick_log=None):
         self.buffer = buffer
+        self.tick_log = tick_log
         self._lookup = getattr(buffer, "lookup_transform_core", None) or buffer.lookup_transform
 
     def frame_names(self) -> List[str]:
@@ -146,6 +229,11 @@ class TfJointSource:
             return None
         t, r = msg.transform.translation, msg.transform.rotation
         return to_ns(msg.header.stamp), (t.x, t.y, t.z), (r.x, r.y, r.z, r.w)
+
+    def ticks(self, parent: str, child: str, after_ns: Optional[int] = None):
+        if self.tick_log is None:
+            return None
+        return self.tick_log.ticks(parent, child, after_ns)
 
 
 def transforms_to_msgs(transforms: SequenceType, stamp_ns: int) -> List[TransformStamped]:
