@@ -30,6 +30,8 @@ def add_arguments(parser):
     parser.add_argument("--feature-set", default="thesis")
     parser.add_argument("--joints", type=int, choices=(15, 20), default=15)
     parser.add_argument("--window", type=int, default=10)
+    parser.add_argument("--base", default="NBC,SVM,kNN",
+                        help="base classifiers of the model trained to time (default NBC,SVM,kNN)")
 
 
 def synthetic_sequences(joint_model: str, n_sequences: int = 8, n_frames: int = 300, seed: int = 0):
@@ -96,7 +98,7 @@ def _run(args) -> int:
         else:
             start = time.perf_counter()
             model = ActivityModel.fit(seqs, window=args.window, rate_hz=seqs[0].rate_hz,
-                                      feature_set=args.feature_set)
+                                      feature_set=args.feature_set, base=args.base.split(","))
             train_s = time.perf_counter() - start
             model_dir = model.save(pathlib.Path(tmp) / "model")
             frames = model.manifest["training_data"]["frames"]
