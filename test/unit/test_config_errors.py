@@ -1,5 +1,5 @@
 """A bad configuration stops a node at start-up with ONE clear line naming the file and the
-key, and a non-zero exit, no traceback (issue 12, "Bad configuration").
+key, and a non-zero exit, no traceback.
 
 The node processes run against a private rosmaster on a free port. Each case gets its own
 copy of the package's config/ (found first on ROS_PACKAGE_PATH), edited as a user would

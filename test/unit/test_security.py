@@ -1,4 +1,4 @@
-"""Security (issue 12): no text reaches a shell, model files are never unpickled, and the
+"""Security: no text reaches a shell, model files are never unpickled, and the
 journal and the alerts hold only the decision and its figures (README, "Security")."""
 import ast
 import hashlib
@@ -24,7 +24,7 @@ from assisted_living.reaction import (CALLING_FOR_HELP, WAITING_FOR_ANSWER, Acti
 LIBRARY = REPO / "src" / "assisted_living"
 SOURCES = sorted(LIBRARY.rglob("*.py")) + sorted(p for p in (REPO / "nodes").iterdir() if p.is_file())
 
-# The issue's phrase, aimed at the test's own folder: were it ever run by a shell, it would
+# A classic injection phrase, aimed at the test's own folder: were it ever run by a shell, it would
 # delete {m}/victim and create the markers (never "rm -rf /" itself: a failing test must not
 # be able to harm the machine).
 SHELL_PHRASE = ("; rm -rf {m}/victim $(touch {m}/dollar) `touch {m}/backtick` | touch {m}/pipe "
