@@ -28,6 +28,7 @@ import numpy as np
 
 from .params import reject_unknown
 from .navigation import Pose2D
+from .tracking import repeat_due
 
 DISABLED = "disabled"
 HOLD = "hold"
@@ -627,12 +628,12 @@ class ModeAnnouncer:
     def __init__(self, period: float = 1.0):
         self.period = period
         self.mode: Optional[str] = None
-        self.last_time = -math.inf
+        self.last_time: Optional[float] = None
 
     def update(self, mode: str, now: float) -> Tuple[bool, bool]:
         """(publish now, the mode changed)."""
         changed = mode != self.mode
-        publish = changed or now - self.last_time >= self.period or now < self.last_time
+        publish = changed or repeat_due(self.last_time, now, self.period)
         if publish:
             self.last_time = now
         self.mode = mode

@@ -53,6 +53,12 @@ def seconds_to_ns(seconds: float) -> int:
     return int(round(float(seconds) * NS_PER_S))
 
 
+def repeat_due(last, now, period) -> bool:
+    """Whether a message repeated every ``period`` and last sent at ``last`` (None: never)
+    is due at ``now``; a clock that went back (a replayed bag's loop) makes it due at once."""
+    return last is None or now - last >= period or now < last
+
+
 def is_fresh(stamp_ns: int, now_ns: int, lost_timeout_ns: int) -> bool:
     """The person-lost rule: a frame stamped ``stamp_ns`` still shows its user at ``now_ns``
     while it is at most ``lost_timeout_ns`` old (and not from the future, :func:`is_future`)."""

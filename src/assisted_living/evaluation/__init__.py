@@ -1,7 +1,7 @@
 """Offline evaluation: cross-validation (thesis chapter 5.1, :mod:`.crossval`), its metrics
 (:mod:`.metrics`), the streaming twin of the online pipeline (a trained model run as
 classifica runs it, :mod:`.streaming`) and the outputs (:mod:`.report`)."""
-from .crossval import (BASE_METHODS, DEFAULT_PROTOCOL, METHODS, PROTOCOLS, CrossValidationResult,
+from .crossval import (DEFAULT_PROTOCOL, METHODS, PROTOCOLS, CrossValidationResult,
                        FeatureConfig, Fold, cross_validate, default_smooth_span, default_window,
                        make_folds, method_names, parse_label_map, sequence_features)
 from .metrics import compute_metrics

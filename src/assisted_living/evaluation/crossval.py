@@ -48,10 +48,6 @@ from ..preprocessing import MinMaxNormalizer, moving_average
 from ..sequence_io import Sequence
 from .metrics import compute_metrics
 
-BASE_METHODS = THESIS_BASE
-"""The default base classifiers (the thesis's)."""
-METHODS = BASE_METHODS + ("AV", "DBMM")
-"""The default methods: the thesis's base classifiers, AV and the DBMM."""
 PROTOCOLS = ("new-person", "loso", "cross-subject", "cross-subject-all")
 DEFAULT_PROTOCOL = {"cad60": "new-person", "project": "new-person", "utkinect": "loso",
                     "florence3d": "new-person",
@@ -583,6 +579,10 @@ def method_names(base: SequenceType[str] = THESIS_BASE) -> Tuple[str, ...]:
     """The methods a cross-validation with base classifiers ``base`` reports: each base
     classifier, AV and the DBMM."""
     return tuple(base) + ("AV", "DBMM")
+
+
+METHODS = method_names()
+"""The default methods: the thesis's base classifiers, AV and the DBMM."""
 
 
 def _frames(features, labels, group) -> _Frames:
