@@ -13,9 +13,15 @@ map_clearance: 0.3            # m from occupied and unknown cells
 map_free_threshold: 20        # occupancy 0..100 at or below which a cell is free
 move_base_action: move_base
 search:                       # once the person is lost (tracking_state LOST), in this order:
-  order: [predicted, look_around, explore]   # face the follower's 1 s prediction, turn around, explore
+  order: [spot, predicted, look_around, explore]   # look at where they went down from elsewhere, face the follower's 1 s prediction, turn around, explore
   start_after: 0.5            # s lost before the search starts (a tracker flap is not a loss)
   turn_timeout: 2.0           # s each search turn has (turning, then NiTE's pick-up) before the next one
   look_around_turns: 7        # look_around: this many turns in place, 51 deg each (< the Kinect's 57 deg: no blind sector)
   prediction_max_age: 2.0     # s (> 0): an older follower/predicted_person at the loss is not used
-  looking_down_max: 10.0      # s at most the search waits while the Kinect looks down at where the person was lost (kinect_tilt/looking_down)
+  looking_down_max: 3.0       # s at most the search waits while the Kinect looks down at where the person was lost (kinect_tilt/looking_down; the tilt ~1.5 s, NiTE's pick-up ~1 s)
+  spot_views: 2               # spot: this many viewpoints of the spot where they went down (kinect_tilt/spot), in turn ...
+  spot_min_m: 1.5             # ... this far from the spot at least (the Kinect, looking down, sees a lying torso from 0.8 m) ...
+  spot_max_m: 2.5             # ... and at most, with the map's line of sight to it ...
+  spot_apart_deg: 60.0        # ... each this far round the spot from where it was already looked at from (furniture hides a person on the floor from some sides)
+  spot_look_s: 3.0            # s each viewpoint is looked from once reached (the tilt follows the distance, NiTE picks up)
+  spot_timeout: 20.0          # s at most per viewpoint, from its goal

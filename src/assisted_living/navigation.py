@@ -8,8 +8,9 @@ module holds that behaviour without ROS:
 * ``RoomBounds`` and ``FreeCells`` (the free cells of an occupancy grid) where goals may lie;
 * ``RandomGoalGenerator``: a random (x, y, yaw) inside the room / on a free cell;
 * ``ExplorationScheduler``: when to send a goal, when to cancel (person tracked), and how
-  to search once the person is lost (``SearchPlan``: face their predicted position, look
-  around, then explore).
+  to search once the person is lost (``SearchPlan``: look at the spot where they went down
+  from elsewhere, face their predicted position, look around, then explore);
+* ``spot_viewpoint``: where to look at that spot from, with the map's line of sight.
 
 Frames follow REP 105: goals are in a world-fixed frame (``map`` when a map exists, else
 ``odom``); yaw is about z, counter-clockwise from x, in radians.
@@ -130,9 +131,30 @@ class FreeCells:
         self.centres = np.column_stack([origin.x + c * local_x - s * local_y,
                                         origin.y + s * local_x + c * local_y])
         self.resolution = float(resolution)
+        self._free, self._origin = free, origin
 
     def __len__(self) -> int:
         return len(self.centres)
+
+    def line_is_clear(self, start, end, ignore_last: float = 0.0) -> bool:
+        """Whether the straight line ``start -> end`` (x, y) crosses only free cells, but for
+        its last ``ignore_last`` m (a person lying against furniture is still seen); a
+        point off the grid is not free."""
+        (x0, y0), (x1, y1) = start, end
+        length = math.hypot(x1 - x0, y1 - y0)
+        usable = length - ignore_last
+        if usable <= 0:
+            return True
+        steps = max(2, int(math.ceil(usable / (0.5 * self.resolution))) + 1)
+        f = np.linspace(0.0, usable / length if length else 0.0, steps)
+        o = self._origin
+        c, s = math.cos(o.yaw), math.sin(o.yaw)
+        dx, dy = x0 + f * (x1 - x0) - o.x, y0 + f * (y1 - y0) - o.y
+        cols = np.floor((c * dx + s * dy) / self.resolution).astype(int)
+        rows = np.floor((-s * dx + c * dy) / self.resolution).astype(int)
+        height, width = self._free.shape
+        inside = (rows >= 0) & (rows < height) & (cols >= 0) & (cols < width)
+        return bool(inside.all() and self._free[rows, cols].all())
 
 
 class RandomGoalGenerator:
@@ -155,11 +177,13 @@ class RandomGoalGenerator:
         self._inner = bounds.shrunk(margin)
         self._rng = np.random.default_rng(seed)
         self._candidates = None
+        self.free_cells = None
         if free_cells is not None:
             self.set_free_cells(free_cells)
 
     def set_free_cells(self, free_cells: Optional[FreeCells]) -> None:
         """Restrict goals to these free cells (None: the whole room)."""
+        self.free_cells = free_cells
         if free_cells is None:
             self._candidates = None
             return
@@ -169,6 +193,15 @@ class RandomGoalGenerator:
             raise ValueError("the map has no free cell inside the room bounds")
         self._candidates = candidates
         self._cell = free_cells.resolution
+
+    def places(self) -> np.ndarray:
+        """Where the robot may go, ``(N, 2)``: the free cells inside the bounds (with a map),
+        else a 0.1 m lattice of the bounds shrunk by the margin."""
+        if self._candidates is not None:
+            return self._candidates
+        b = self._inner
+        xs, ys = np.arange(b.x_min, b.x_max + 1e-9, 0.1), np.arange(b.y_min, b.y_max + 1e-9, 0.1)
+        return np.array(np.meshgrid(xs, ys)).reshape(2, -1).T
 
     def _draw_xy(self) -> Tuple[float, float]:
         if self._candidates is None:
@@ -190,7 +223,10 @@ class RandomGoalGenerator:
                            f"({robot.x:.2f}, {robot.y:.2f}) after {self.max_attempts} draws")
 
 
-SEARCH_STEPS = ("predicted", "look_around", "explore")
+SEARCH_STEPS = ("spot", "predicted", "look_around", "explore")
+SPOT_CLEAR_M = 0.5
+"""m round the spot where a person lies: the map's line of sight may end in furniture
+there, and the robot's straight way to a viewpoint keeps this far from it."""
 
 
 @dataclass(frozen=True)
@@ -199,6 +235,15 @@ class SearchPlan:
 
     After ``start_after`` s lost, the steps of ``order`` run in turn:
 
+    * ``spot``: when the Kinect looks down at the spot where the person was lost going down
+      or low (kinect_tilt's ``spot``) and has not found them there within
+      ``looking_down_max`` s, the robot goes to look at that spot from elsewhere: up to
+      ``spot_views`` viewpoints (:func:`spot_viewpoint`), ``spot_min_m`` to ``spot_max_m``
+      from it, with the map's line of sight to it, each at least ``spot_apart_deg`` round
+      it from the ones already tried (furniture may hide a person on the floor from one
+      side only; a person lying too close to be seen is looked at from farther back), each
+      looked from for ``spot_look_s`` s once reached (or ``spot_timeout`` s after the goal).
+      Skipped without a spot;
     * ``predicted``: turn in place to face where the follower's Kalman filter predicted the
       person (``follower/predicted_person``, one second ahead, thesis section 4.5), if
       that prediction is at most ``prediction_max_age`` s old at the loss (else skipped);
@@ -217,7 +262,13 @@ class SearchPlan:
     turn_timeout: float = 2.0
     look_around_turns: int = 7          # 51 degrees each: less than the Kinect's 57
     prediction_max_age: float = 2.0
-    looking_down_max: float = 10.0
+    looking_down_max: float = 3.0
+    spot_views: int = 2
+    spot_min_m: float = 1.5
+    spot_max_m: float = 2.5
+    spot_apart_deg: float = 60.0
+    spot_look_s: float = 3.0
+    spot_timeout: float = 20.0
 
     def __post_init__(self):
         order = self.order
@@ -231,6 +282,12 @@ class SearchPlan:
         check_number("search/look_around_turns", self.look_around_turns, 1, integer=True)
         check_number("search/prediction_max_age", self.prediction_max_age, 0, strict=True)
         check_number("search/looking_down_max", self.looking_down_max, 0)
+        check_number("search/spot_views", self.spot_views, 0, integer=True)
+        check_number("search/spot_min_m", self.spot_min_m, 0, strict=True)
+        check_number("search/spot_max_m", self.spot_max_m, self.spot_min_m, strict=True)
+        check_number("search/spot_apart_deg", self.spot_apart_deg, 0, 180)
+        check_number("search/spot_look_s", self.spot_look_s, 0, strict=True)
+        check_number("search/spot_timeout", self.spot_timeout, 0, strict=True)
 
     @classmethod
     def from_dict(cls, values) -> "SearchPlan":
@@ -250,13 +307,14 @@ class ExplorationScheduler:
     by the tracker before the robot drives off),
     ``person_tracked`` (a person is tracked, or the follower is stepping aside: goals are
     cancelled and none is sent), and once the person is lost the steps of ``search``
-    (:class:`SearchPlan`): ``searching`` (waiting ``start_after``), ``looking_at_prediction``,
-    ``looking_around``, then ``exploring`` again.
+    (:class:`SearchPlan`): ``searching`` (waiting ``start_after``), ``viewing_spot``,
+    ``looking_at_prediction``, ``looking_around``, then ``exploring`` again.
 
-    ``step(t)`` returns ``"send"`` (a random goal), ``"face"`` (turn to :attr:`target`),
-    ``"look"`` (turn by a full turn's share), ``"cancel"`` or ``None``; call
-    ``goal_sent(t)`` after sending. ``on_prediction`` gives the person's predicted
-    position. Times are seconds on one clock.
+    ``step(t)`` returns ``"send"`` (a random goal), ``"view"`` (go to look at the spot),
+    ``"face"`` (turn to :attr:`target`), ``"look"`` (turn by a full turn's share),
+    ``"cancel"`` or ``None``; call ``goal_sent(t)`` after sending and ``goal_finished(t)``
+    when move_base is done with it. ``on_prediction`` gives the person's predicted
+    position, ``on_spot`` kinect_tilt's spot. Times are seconds on one clock.
     """
 
     EXPLORING = "exploring"
@@ -264,8 +322,9 @@ class ExplorationScheduler:
     SEARCHING = "searching"
     LOOKING_AT_PREDICTION = "looking_at_prediction"
     LOOKING_AROUND = "looking_around"
-    _STEP_STATES = {"predicted": LOOKING_AT_PREDICTION, "look_around": LOOKING_AROUND,
-                    "explore": EXPLORING}
+    VIEWING_SPOT = "viewing_spot"
+    _STEP_STATES = {"spot": VIEWING_SPOT, "predicted": LOOKING_AT_PREDICTION,
+                    "look_around": LOOKING_AROUND, "explore": EXPLORING}
 
     def __init__(self, goal_period: float = 5.0, search: SearchPlan = SearchPlan(),
                  first_goal_after: float = 0.0):
@@ -289,6 +348,9 @@ class ExplorationScheduler:
         self._look_side: Optional[float] = None
         self._track = deque(maxlen=60)        # the newest predictions (about 3 s at 20 Hz)
         self._looking_down = False
+        self._spot: Optional[Tuple[float, float]] = None
+        self._viewpoints: list = []            # where the spot was looked at from
+        self._goal_done_at: Optional[float] = None
 
     def clock_went_back(self, t: float) -> None:
         """ROS time moved back to ``t`` (a replayed bag or simulation restarted): every time
@@ -300,6 +362,7 @@ class ExplorationScheduler:
         self._started, self._last_goal_time = clamp(self._started), clamp(self._last_goal_time)
         if self._lost_since is not None and math.isfinite(self._lost_since):
             self._lost_since = clamp(self._lost_since)
+        self._goal_done_at = clamp(self._goal_done_at)
         if self._prediction is not None:
             self._prediction = (clamp(self._prediction[0]),) + self._prediction[1:]
         self._track.clear()
@@ -341,6 +404,21 @@ class ExplorationScheduler:
     def on_looking_down(self, looking_down: bool) -> None:
         """The Kinect looks down at where the person was lost (kinect_tilt), or no longer."""
         self._looking_down = bool(looking_down)
+        if not looking_down:
+            self._spot = None
+
+    def on_spot(self, x: float, y: float) -> None:
+        """Where the Kinect looks for the person lost going down or low (goal frame)."""
+        if math.isfinite(x) and math.isfinite(y):
+            self._spot = (float(x), float(y))
+
+    @property
+    def spot(self) -> Optional[Tuple[float, float]]:
+        return self._spot
+
+    def goal_finished(self, t: float) -> None:
+        """move_base is done with the last goal (reached, aborted or preempted)."""
+        self._goal_done_at = t
 
     def on_person(self, t: float, present: bool) -> None:
         """A person is tracked (or the follower steps aside) / no longer is."""
@@ -359,14 +437,26 @@ class ExplorationScheduler:
             self._steps = [s for s in self.search.order if s != "predicted" or fresh]
             self._last_goal_time = None
             self._look_side = None
+            self._viewpoints = []
 
     def _next_step(self) -> None:
         step = self._steps.pop(0) if self._steps else None
+        while step == "spot" and (self._spot is None or self.search.spot_views == 0):
+            step = self._steps.pop(0) if self._steps else None      # no spot: skipped
         self.state = self._STEP_STATES.get(step, self.SEARCHING)
-        self._turns_left = {"predicted": 1, "look_around": self.search.look_around_turns}.get(step, 0)
+        self._turns_left = {"predicted": 1, "look_around": self.search.look_around_turns,
+                            "spot": self.search.spot_views}.get(step, 0)
         self._last_goal_time = None
         if step is None:
             self._lost_since = math.inf        # the plan is over: stay still
+
+    def _viewed(self, t: float) -> bool:
+        """Whether the spot has been looked at from the last viewpoint long enough."""
+        sent = self._last_goal_time
+        if t - sent >= self.search.spot_timeout:
+            return True
+        done = self._goal_done_at
+        return done is not None and done >= sent and t - done >= self.search.spot_look_s
 
     def step(self, t: float) -> Optional[str]:
         if self._started is None:
@@ -381,6 +471,13 @@ class ExplorationScheduler:
                     self._looking_down and t - self._lost_since < self.search.looking_down_max):
                 return None
             self._next_step()
+        if self.state == self.VIEWING_SPOT:
+            if self._last_goal_time is not None and not self._viewed(t):
+                return None
+            if self._turns_left == 0 or self._spot is None:
+                self._next_step()
+                return self.step(t)
+            return "view"
         if self.state in (self.LOOKING_AT_PREDICTION, self.LOOKING_AROUND):
             if self._last_goal_time is not None and t - self._last_goal_time < self.search.turn_timeout:
                 return None
@@ -401,15 +498,59 @@ class ExplorationScheduler:
 
     def goal(self, action: str, robot: Optional[Pose2D], generator: "RandomGoalGenerator",
              target: Optional[Tuple[float, float]] = None) -> Pose2D:
-        """The goal of a ``step`` action: ``face`` turns to ``target`` (the prediction, when
-        known), ``look`` (or ``face`` without a target) turns by a full turn's share towards
+        """The goal of a ``step`` action: ``view`` goes to :func:`spot_viewpoint` (or, with
+        none, faces the spot), ``face`` turns to ``target`` (the prediction, when known),
+        ``look`` (or ``face`` without a target) turns by a full turn's share towards
         :meth:`look_side`, ``send`` (or a turn with the robot's pose unknown) is a random
         goal. Raises RuntimeError when no random goal far enough from the robot is found."""
+        if action == "view" and robot is not None and self._spot is not None:
+            plan = self.search
+            if not self._viewpoints and \
+                    plan.spot_min_m <= robot.distance_to(*self._spot) <= plan.spot_max_m + SPOT_CLEAR_M:
+                self._viewpoints.append((robot.x, robot.y))     # it looked from here already
+            view = spot_viewpoint(self._spot, robot, generator, plan, self._viewpoints)
+            if view is None:
+                return face_goal(robot, *self._spot)
+            self._viewpoints.append((view.x, view.y))
+            return view
         if action == "face" and robot is not None and target is not None:
             return face_goal(robot, *target)
         if action in ("face", "look") and robot is not None:
             return look_around_goal(robot, self.search.look_around_turns, self.look_side(robot))
         return generator.sample(robot)
+
+
+def spot_viewpoint(spot, robot: Pose2D, generator: "RandomGoalGenerator", plan: SearchPlan,
+                   viewpoints=()) -> Optional[Pose2D]:
+    """Where to look at a person lying at ``spot`` (x, y) from, facing it: the place the
+    robot may go (``generator.places()``) nearest to the robot, ``plan.spot_min_m`` to
+    ``plan.spot_max_m`` from the spot, at least ``plan.spot_apart_deg`` round the spot from
+    each of ``viewpoints`` (where it was looked at from already), whose line of sight to the
+    spot is clear on the map (but for its last ``SPOT_CLEAR_M``) and whose straight way from
+    the robot keeps ``SPOT_CLEAR_M`` from the spot (not over the person). None if no place
+    qualifies."""
+    sx, sy = spot
+    places = generator.places()
+    offset = places - np.array([sx, sy])
+    distance = np.hypot(offset[:, 0], offset[:, 1])
+    ok = (distance >= plan.spot_min_m) & (distance <= plan.spot_max_m)
+    direction = np.arctan2(offset[:, 1], offset[:, 0])
+    for vx, vy in viewpoints:
+        apart = np.abs((direction - math.atan2(vy - sy, vx - sx) + math.pi) % (2 * math.pi) - math.pi)
+        ok &= apart >= math.radians(plan.spot_apart_deg)
+    travel = places - np.array([robot.x, robot.y])
+    length = np.hypot(travel[:, 0], travel[:, 1])
+    # the straight way robot -> place: its point nearest the spot
+    along = np.clip(((sx - robot.x) * travel[:, 0] + (sy - robot.y) * travel[:, 1])
+                    / np.maximum(length, 1e-9) ** 2, 0.0, 1.0)
+    near = np.hypot(robot.x + along * travel[:, 0] - sx, robot.y + along * travel[:, 1] - sy)
+    ok &= near >= SPOT_CLEAR_M
+    sight = generator.free_cells
+    for k in np.flatnonzero(ok)[np.argsort(length[ok], kind="stable")]:
+        x, y = (float(v) for v in places[k])
+        if sight is None or sight.line_is_clear((x, y), spot, SPOT_CLEAR_M):
+            return Pose2D(x, y, math.atan2(sy - y, sx - x))
+    return None
 
 
 def look_around_goal(robot: Pose2D, turns: int, side: float = 1.0) -> Pose2D:

@@ -79,6 +79,11 @@ def test_sees_needs_the_torso_and_a_third_of_the_joints():
     assert not kinect.sees(person, level_view(yaw=math.radians(35)))       # torso outside the view
     # only the head and shoulders in a steeply tilted view: the torso is out
     assert not kinect.sees(person, level_view(x=1.8, height=1.6, tilt=20.0))
+    # and why, as home_sim logs it
+    assert "farther than 4.5 m" in kinect.why_unseen(person, level_view(x=-2.0))
+    assert "nearer than 0.8 m" in kinect.why_unseen(person, level_view(x=2.5))
+    assert "to the side, outside the 57 deg view" in kinect.why_unseen(person, level_view(yaw=math.radians(35)))
+    assert "below the optical axis" in kinect.why_unseen(person, level_view(x=1.8, height=1.6, tilt=20.0))
 
 
 def test_furniture_hides_the_person_only_between_them_and_the_kinect():
@@ -90,6 +95,8 @@ def test_furniture_hides_the_person_only_between_them_and_the_kinect():
     assert not kinect.sees(person, level_view(), [tall_box_between])
     assert kinect.sees(person, level_view(), [low_box_between])   # the line of sight passes above it
     assert kinect.sees(person, level_view(), [box_behind])
+    assert kinect.why_unseen(person, level_view(), [box_behind]) == ""
+    assert kinect.why_unseen(person, level_view(), [tall_box_between]) == "hidden by the wardrobe"
     assert home.segment_hits_box([0, 0, 1], [3, 0, 1], tall_box_between)
     assert not home.segment_hits_box([0, 0, 1], [3, 0, 1], Box("b", (1.5, 1.0), (0.6, 1.0), 0.0, 2.0))
     diagonal = Box("b", (1.5, 0.0), (2.0, 0.2), math.radians(45), 2.0)

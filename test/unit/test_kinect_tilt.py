@@ -5,11 +5,13 @@ import math
 import pytest
 import yaml
 
-from assisted_living.kinect_tilt import (CONFIG_FILE, LYING_TORSO_M, TiltParams, TiltPolicy,
-                                         look_down_angle, nearest_visible, split_params)
+from assisted_living.kinect_tilt import (CONFIG_FILE, LYING_TORSO_M, Camera, TiltParams,
+                                         TiltPolicy, look_down_angle, nearest_visible,
+                                         split_params, spot_in_view)
 from assisted_living.mock.kinect_aux import LIMIT, MOVING, STOPPED, KinectMotor
 
 HEIGHT = 1.1
+AT_ORIGIN = Camera(0.0, 0.0, 0.0, HEIGHT)     # the Kinect at the origin, looking along x
 
 
 def test_the_view_of_the_home_robot_misses_a_lying_person_closer_than_1_8_m():
@@ -23,7 +25,7 @@ def test_the_view_of_the_home_robot_misses_a_lying_person_closer_than_1_8_m():
 
 def _standing(policy, t0, seconds, distance=2.5, z=1.05):
     for k in range(int(seconds * 30)):
-        policy.on_torso(t0 + k / 30, distance, z, HEIGHT)
+        policy.on_torso(t0 + k / 30, (distance, 0.0, z), AT_ORIGIN)
 
 
 def test_lost_going_down_looks_down_holds_then_looks_back_up():
@@ -31,15 +33,16 @@ def test_lost_going_down_looks_down_holds_then_looks_back_up():
     assert policy.wanted(0.0) == -6.0 and policy.wanted(0.1) is None    # the default, once
     _standing(policy, 0.0, 3.0)
     for k in range(10):                                   # 0.25 m down in 1/3 s, then lost
-        policy.on_torso(3.0 + k / 30, 1.6, 1.05 - 0.025 * k, HEIGHT)
-    policy.on_lost(3.4, HEIGHT)
-    down = policy.wanted(3.4)
+        policy.on_torso(3.0 + k / 30, (1.6, 0.0, 1.05 - 0.025 * k), AT_ORIGIN)
+    policy.on_lost(3.4, AT_ORIGIN)
+    down = policy.wanted(3.4, AT_ORIGIN)
     assert down == pytest.approx(look_down_angle(HEIGHT, 1.6, -27.0)) and down < -25
-    assert policy.looking_down and policy.wanted(3.5) is None
-    policy.on_lost(4.4, HEIGHT)                           # tracking_state repeats LOST
-    assert policy.wanted(8.3) is None                     # still not seen: held
-    assert policy.wanted(8.5) == -6.0                     # hold_s after the loss: back up
-    assert not policy.looking_down
+    assert policy.looking_down and policy.spot == pytest.approx((1.6, 0.0))
+    assert policy.wanted(3.5, AT_ORIGIN) is None
+    policy.on_lost(4.4, AT_ORIGIN)                        # tracking_state repeats LOST
+    assert policy.wanted(8.3, AT_ORIGIN) is None          # the spot in view, no one: held
+    assert policy.wanted(8.5, AT_ORIGIN) == -6.0          # in view hold_s on end: back up
+    assert not policy.looking_down and policy.spot is None
 
 
 def test_seen_lying_stays_down_and_looks_up_once_the_person_is_up():
@@ -59,7 +62,7 @@ def test_walking_out_of_view_or_sitting_on_a_chair_does_not_tilt():
     policy = TiltPolicy()
     policy.wanted(0.0)
     _standing(policy, 0.0, 2.0, distance=3.5)
-    policy.on_lost(2.1, HEIGHT)                           # no descent, torso up: lost sideways
+    policy.on_lost(2.1, AT_ORIGIN)                        # no descent, torso up: lost sideways
     _standing(policy, 3.0, 2.0, distance=1.5, z=0.55)     # seated on a chair
     assert policy.wanted(5.0) is None and not policy.looking_down
 
@@ -100,8 +103,8 @@ def test_lost_getting_up_looks_back_up_at_once():
     _standing(policy, 0.0, 2.0, distance=1.4, z=0.15)
     assert policy.wanted(2.0) < -25
     for k in range(15):                                   # gets up; the view's top cuts them off
-        policy.on_torso(2.0 + k / 30, 1.4, 0.15 + 0.06 * k, HEIGHT)
-    policy.on_lost(2.6, HEIGHT)
+        policy.on_torso(2.0 + k / 30, (1.4, 0.0, 0.15 + 0.06 * k), AT_ORIGIN)
+    policy.on_lost(2.6, AT_ORIGIN)
     assert policy.wanted(3.0) == -6.0
 
 
@@ -124,3 +127,85 @@ def test_a_command_the_motor_did_not_reach_is_sent_again():
     assert policy.wanted(5.0) == -6.0 and "sent again" in policy.reason
     policy.on_motor(-6.0)                                 # reached: never sent again
     assert policy.wanted(20.0) is None
+
+
+def test_a_spot_is_in_view_inside_both_fields_of_view_and_the_range():
+    params = TiltParams()
+    assert spot_in_view(AT_ORIGIN, (2.0, 0.0), look_down_angle(HEIGHT, 2.0, -27.0), params)
+    assert not spot_in_view(AT_ORIGIN, (1.0, 0.0), -6.0, params)        # below the view
+    assert not spot_in_view(AT_ORIGIN, (2.0, 1.5), -20.0, params)       # 37 deg to the side
+    assert not spot_in_view(AT_ORIGIN, (-2.0, 0.0), -20.0, params)      # behind
+    assert not spot_in_view(AT_ORIGIN, (5.0, 0.0), -6.0, params)        # out of range
+    turned = Camera(0.0, 0.0, math.pi / 2, HEIGHT)
+    assert spot_in_view(turned, (0.0, 2.0), -20.0, params)
+
+
+def _lost_going_down(policy, distance=1.6):
+    policy.wanted(0.0, AT_ORIGIN)
+    _standing(policy, 0.0, 3.0, distance=distance)
+    for k in range(10):
+        policy.on_torso(3.0 + k / 30, (distance, 0.0, 1.05 - 0.025 * k), AT_ORIGIN)
+    policy.on_lost(3.4, AT_ORIGIN)
+    return policy.wanted(3.4, AT_ORIGIN)
+
+
+def test_while_the_robot_goes_to_look_from_elsewhere_the_kinect_keeps_looking_down():
+    """The hold counts only while the spot is in view: turned away to drive to another
+    viewpoint, the Kinect stays down, and its angle follows the spot's distance."""
+    policy = TiltPolicy()
+    first = _lost_going_down(policy, distance=2.4)
+    assert first == pytest.approx(look_down_angle(HEIGHT, 2.4, -27.0))
+    away = Camera(0.0, 0.0, math.pi, HEIGHT)                # turned round to drive off
+    for k in range(1, 100):                                 # 10 s with the spot behind
+        assert policy.wanted(3.4 + k / 10, away) in (None,)
+    assert policy.looking_down
+    viewpoint = Camera(2.4, 1.6, -math.pi / 2, HEIGHT)      # 1.6 m from the spot, facing it
+    angle = policy.wanted(13.5, viewpoint)
+    assert angle == pytest.approx(look_down_angle(HEIGHT, 1.6, -27.0))
+    policy.on_motor(angle)
+    assert "1.60 m away" in policy.reason
+    assert policy.wanted(18.4, viewpoint) is None and policy.looking_down
+    assert policy.wanted(18.6, viewpoint) == -6.0           # in view 5 s, no one: back up
+    assert "no one at the spot" in policy.reason
+
+
+def test_lost_looking_down_gives_up_after_hold_max_s_however_the_robot_moves():
+    policy = TiltPolicy(TiltParams(hold_max_s=12.0))
+    _lost_going_down(policy)
+    away = Camera(0.0, 0.0, math.pi, HEIGHT)
+    assert all(policy.wanted(3.4 + k / 10, away) is None for k in range(1, 119))
+    assert policy.wanted(15.4, away) == -6.0 and "not found in 12 s" in policy.reason
+
+
+def test_without_the_camera_pose_the_hold_counts_from_the_loss():
+    policy = TiltPolicy()
+    _lost_going_down(policy)
+    assert policy.wanted(8.3) is None and policy.wanted(8.5) == -6.0
+
+
+def test_hold_max_s_below_hold_s_is_refused():
+    with pytest.raises(ValueError, match="hold_max_s"):
+        TiltParams(hold_s=10.0, hold_max_s=5.0)
+
+
+def test_lost_close_by_in_front_looks_down_but_not_lost_at_the_side():
+    """Close up the legs and head are already out of view; a fall there starts out of view,
+    before the torso has come down (seen in the simulated home: lost 0.08 m down)."""
+    policy = TiltPolicy()
+    policy.wanted(0.0, AT_ORIGIN)
+    _standing(policy, 0.0, 2.0, distance=1.1)
+    policy.on_lost(2.0, AT_ORIGIN)
+    assert policy.looking_down and "lost close by (1.10 m), in front" in policy.reason
+    assert policy.wanted(2.0, AT_ORIGIN) == -27.0
+    beside = TiltPolicy()
+    beside.wanted(0.0, AT_ORIGIN)
+    for k in range(60):                                    # 1.1 m away, 27 deg to the side
+        beside.on_torso(k / 30, (1.0, 0.5, 1.05), AT_ORIGIN)
+    beside.on_lost(2.0, AT_ORIGIN)
+    assert not beside.looking_down
+    going_down_beside = TiltPolicy()                       # the same, coming down: a fall
+    going_down_beside.wanted(0.0, AT_ORIGIN)
+    for k in range(60):
+        going_down_beside.on_torso(k / 30, (1.0, 0.5, 1.05 - (0.004 * (k - 30) if k > 30 else 0.0)), AT_ORIGIN)
+    going_down_beside.on_lost(2.0, AT_ORIGIN)
+    assert going_down_beside.looking_down and "0.12 m down" in going_down_beside.reason

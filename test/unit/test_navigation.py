@@ -289,7 +289,7 @@ def test_shipped_config_loads_and_node_config_is_checked():
     cfg = NavigationGoalsConfig.from_params(shipped)
     assert cfg.goal_period == 5.0 and cfg.goal_frame == "map"
     assert cfg.scheduler().first_goal_after == NavigationGoalsConfig.first_goal_after == 0.0
-    assert cfg.search_plan().order[0] == "predicted"   # the Kalman prediction is looked at first
+    assert cfg.search_plan().order[:2] == ("spot", "predicted")   # where they went down, then the Kalman prediction
     assert cfg.search_plan() == SearchPlan()           # the YAML states the library defaults
     assert isinstance(cfg.generator().sample(), Pose2D)
     for bad, match in ((dict(goal_period=0.0), "goal_period"), (dict(bounds=None), "bounds"),
@@ -317,3 +317,119 @@ def test_the_goal_of_each_action():
     cornered = RandomGoalGenerator(RoomBounds(0.0, 1.0, 0.0, 1.0), margin=0.3, min_distance=5.0)
     with pytest.raises(RuntimeError):
         s.goal("send", Pose2D(0.5, 0.5, 0.0), cornered)
+
+
+def _room_with_table(resolution=0.05):
+    """A 6 x 5 m room, corner at (-1, -2.5), with a 1.2 x 0.8 m table at (2, 0)."""
+    width, height = int(6 / resolution), int(5 / resolution)
+    grid = np.zeros((height, width), dtype=int)
+    xs = -1 + (np.arange(width) + 0.5) * resolution
+    ys = -2.5 + (np.arange(height) + 0.5) * resolution
+    table = (np.abs(ys[:, None] - 0.0) <= 0.4) & (np.abs(xs[None, :] - 2.0) <= 0.6)
+    grid[table] = 100
+    return FreeCells(grid.reshape(-1).tolist(), width, height, resolution, Pose2D(-1.0, -2.5, 0.0),
+                     clearance=0.3)
+
+
+def test_the_maps_line_of_sight_is_blocked_by_furniture_but_for_its_last_part():
+    cells = _room_with_table()
+    assert cells.line_is_clear((0.0, 1.0), (4.0, 1.0))            # beside the table
+    assert not cells.line_is_clear((0.0, 0.0), (4.0, 0.0))        # through it
+    assert cells.line_is_clear((0.0, 0.0), (2.0, 0.0), ignore_last=0.7)   # ends under its edge
+    assert not cells.line_is_clear((0.0, 0.0), (9.0, 0.0), ignore_last=0.5)  # off the map
+
+
+def _generator(cells=None):
+    from assisted_living.navigation import RandomGoalGenerator, RoomBounds
+    return RandomGoalGenerator(RoomBounds(-1.0, 5.0, -2.5, 2.5), margin=0.3, free_cells=cells, seed=1)
+
+
+def test_a_spot_hidden_behind_furniture_is_looked_at_from_another_side():
+    from assisted_living.navigation import SPOT_CLEAR_M, spot_viewpoint
+    plan = SearchPlan()
+    cells = _room_with_table()
+    robot = Pose2D(0.3, 0.0, 0.0)
+    spot = (3.0, 0.0)                    # on the floor just past the table, seen through it
+    view = spot_viewpoint(spot, robot, _generator(cells), plan, [(robot.x, robot.y)])
+    distance = math.hypot(view.x - spot[0], view.y - spot[1])
+    assert plan.spot_min_m - 1e-9 <= distance <= plan.spot_max_m + 1e-9
+    assert cells.line_is_clear((view.x, view.y), spot, SPOT_CLEAR_M)
+    round_the_spot = abs(wrap_angle(math.atan2(view.y, view.x - 3.0) - math.pi))
+    assert round_the_spot >= math.radians(plan.spot_apart_deg) - 1e-9
+    assert view.yaw == pytest.approx(math.atan2(spot[1] - view.y, spot[0] - view.x))
+    second = spot_viewpoint(spot, robot, _generator(cells), plan, [(robot.x, robot.y), (view.x, view.y)])
+    apart = abs(wrap_angle(math.atan2(second.y, second.x - 3.0) - math.atan2(view.y, view.x - 3.0)))
+    assert apart >= math.radians(plan.spot_apart_deg) - 1e-9
+
+
+def test_a_person_lying_too_close_is_looked_at_from_farther_back_not_across_them():
+    from assisted_living.navigation import SPOT_CLEAR_M, spot_viewpoint
+    plan = SearchPlan()
+    robot = Pose2D(1.0, 0.0, 0.0)
+    spot = (1.7, 1.0)                    # 1.2 m away, below the view
+    for cells in (None, _room_with_table()):
+        view = spot_viewpoint(spot, robot, _generator(cells), plan)
+        assert math.hypot(view.x - spot[0], view.y - spot[1]) >= plan.spot_min_m - 1e-9
+        assert robot.distance_to(view.x, view.y) < 1.0            # the nearest such place
+        # the way there keeps clear of the person: the spot is not between
+        assert math.hypot(view.x - spot[0], view.y - spot[1]) > robot.distance_to(*spot)
+    assert spot_viewpoint(spot, robot, _generator(), SearchPlan(spot_min_m=9.0, spot_max_m=9.5)) is None
+
+
+def _search_with_goals(s, t0, t1, robot, generator, done_after=2.0, dt=0.1):
+    """Like _search, with "view" goals made and finished done_after s after they are sent."""
+    out, pending = [], None
+    for k in range(int(round((t1 - t0) / dt)) + 1):
+        t = round(t0 + k * dt, 3)
+        if pending is not None and t >= pending:
+            s.goal_finished(t)
+            pending = None
+        action = s.step(t)
+        if action in ("send", "look", "face", "view"):
+            s.goal_sent(t)
+            goal = s.goal(action, robot, generator, s.target)
+            if action == "view":
+                pending = t + done_after
+            out.append((t, action, s.state, goal))
+    return out
+
+
+def test_lost_going_down_the_robot_looks_at_the_spot_from_two_places_then_searches_on():
+    plan = SearchPlan(start_after=0.5, looking_down_max=3.0, spot_views=2, spot_look_s=3.0,
+                      turn_timeout=2.0, look_around_turns=3)
+    s = ExplorationScheduler(goal_period=5.0, search=plan)
+    robot = Pose2D(0.3, 0.0, 0.0)
+    s.on_person(0.0, True); s.step(0.0)
+    s.on_prediction(-0.5, 3.0, 0.0)
+    s.on_person(0.0, False)
+    s.on_looking_down(True)
+    s.on_spot(3.0, 0.0)
+    steps = _search_with_goals(s, 0.1, 20.0, robot, _generator(_room_with_table()))
+    actions = [(t, a, st) for t, a, st, _ in steps]
+    assert actions[:3] == [(3.0, "view", s.VIEWING_SPOT),          # looking_down_max, then go
+                           (8.0, "view", s.VIEWING_SPOT),          # reached at 5, looked 3 s
+                           (13.0, "face", s.LOOKING_AT_PREDICTION)]
+    first, second = steps[0][3], steps[1][3]
+    assert math.hypot(first.x - second.x, first.y - second.y) > 1.0
+
+
+def test_without_a_spot_or_once_the_kinect_looks_up_the_spot_step_is_skipped():
+    plan = SearchPlan(start_after=0.5, looking_down_max=3.0)
+    for spot in (False, True):
+        s = ExplorationScheduler(goal_period=5.0, search=plan)
+        s.on_person(0.0, True); s.step(0.0)
+        s.on_prediction(-0.5, 3.0, 0.0)
+        s.on_person(0.0, False)
+        s.on_looking_down(True)
+        if spot:
+            s.on_spot(3.0, 0.0)
+        s.on_looking_down(False)         # kinect_tilt gave up (or never had a spot)
+        assert s.spot is None
+        assert _search(s, 0.1, 1.0)[0][1:] == ("face", s.LOOKING_AT_PREDICTION)
+
+
+def test_spot_parameters_are_checked():
+    for bad in (dict(spot_views=-1), dict(spot_min_m=0.0), dict(spot_min_m=2.0, spot_max_m=1.0),
+                dict(spot_apart_deg=200.0), dict(spot_look_s=0.0), dict(spot_timeout=0.0)):
+        with pytest.raises(ValueError, match=list(bad)[-1] if "max" in list(bad)[-1] else list(bad)[0]):
+            SearchPlan.from_dict(bad)

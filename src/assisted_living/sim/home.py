@@ -120,11 +120,33 @@ class KinectSpec:
         """Whether the tracker can track a person with these world joints ``(J, 3)``
         (OpenNI order): the torso and at least a third of the joints in view, and no
         ``occluders`` box on the line of sight to the torso."""
+        return not self.why_unseen(joints_world, view, occluders)
+
+    def why_unseen(self, joints_world, view: SensorView, occluders: SequenceType = ()) -> str:
+        """Why :meth:`sees` is false ("" when it is true): the torso's depth or direction,
+        too few joints in view, or the furniture on the line of sight."""
         joints = np.asarray(joints_world, dtype=float)
-        ok = self.in_view(view.to_sensor(joints))
+        sensor = view.to_sensor(joints)
+        ok = self.in_view(sensor)
+        x, y, z = sensor[OPENNI15.torso_index]
+        if not ok[OPENNI15.torso_index]:
+            if x < self.min_range:
+                return f"the torso {x:.2f} m deep, nearer than {self.min_range} m"
+            if x > self.max_range:
+                return f"the torso {x:.2f} m deep, farther than {self.max_range} m"
+            side = math.degrees(math.atan2(y, x))
+            if abs(side) > self.fov_h_deg / 2:
+                return f"the torso {side:+.0f} deg to the side, outside the {self.fov_h_deg:g} deg view"
+            up = math.degrees(math.atan2(z, x))
+            return (f"the torso {abs(up):.0f} deg {'above' if up > 0 else 'below'} the optical axis, "
+                    f"outside the {self.fov_v_deg:g} deg view")
+        if ok.sum() < len(joints) // 3:
+            return f"{int(ok.sum())} of {len(joints)} joints in view"
         torso = joints[OPENNI15.torso_index]
-        return bool(ok[OPENNI15.torso_index] and ok.sum() >= len(joints) // 3
-                    and not any(segment_hits_box(view.translation, torso, box) for box in occluders))
+        for box in occluders:
+            if segment_hits_box(view.translation, torso, box):
+                return f"hidden by the {box.kind}"
+        return ""
 
     def corners(self, distance: float) -> np.ndarray:
         """The four corners ``(4, 3)`` of the view at depth ``distance``, in the sensor frame
@@ -475,6 +497,7 @@ class HomeTick:
     events: List[str] = field(default_factory=list)   # scenario events passed in this tick
     tracking_changed: bool = False    # tracked now and not in the previous tick, or the reverse
     label_changed: bool = False       # the ground truth differs from the previous tick's (or first)
+    unseen_because: str = ""          # why not in view (KinectSpec.why_unseen; "" in view)
 
 
 @dataclass(frozen=True)
@@ -551,7 +574,8 @@ class HomeSimulator:
         t = self.scenario_time(now)
         frame = self.person.frame_at(t)
         joints = self.person.joints[frame]
-        in_view = view is not None and self.kinect.sees(joints, view, self.occluders)
+        unseen = "no Kinect pose" if view is None else self.kinect.why_unseen(joints, view, self.occluders)
+        in_view = not unseen
         if not in_view:
             self._in_view_since = None
         elif self._in_view_since is None:
@@ -575,7 +599,8 @@ class HomeSimulator:
             now, t, frame, label, self.started, self.started and t >= self.person.duration,
             in_view, tracked, transforms, joints,
             None if view is None else view.to_sensor(joints[OPENNI15.torso_index]), passed,
-            tracked != (last is not None and last.tracked), last is None or label != last.label)
+            tracked != (last is not None and last.tracked), last is None or label != last.label,
+            unseen)
         return self._last_tick
 
     def state(self, tick: HomeTick, view: Optional[SensorView]) -> HomeState:
