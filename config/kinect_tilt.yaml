@@ -11,8 +11,9 @@ descent_within_s: 1.0      # ... s, or below low_torso_m: look down at where the
 low_torso_m: 0.45          # m above the floor: a lower torso is lying or sitting on the floor (seated on a chair it is 0.5 m or more)
 front_half_angle_deg: 18.5 # or lost nearer than a lying torso is in view, this close to the optical axis (the 57 deg view's half less 10: not walked out sideways) ...
 close_drop_m: 0.05         # ... or with the torso this far down (close up a fall leaves the view early: seen at 0.12 m in the simulated home)
-hold_s: 5.0                # s the spot where the person was lost is in view on end, no one found (the tilt takes ~1.5 s, NiTE's pick-up ~0.3-1 s), then back to default_deg
+hold_s: 5.0                # s the spot where the person was lost is in view on end from one place, no one found (the tilt takes ~1.5 s, NiTE's pick-up ~0.3-1 s), then back to default_deg
 hold_max_s: 30.0           # s after the loss at most (the robot going to look at the spot from elsewhere takes ~10 s)
+hold_place_m: 0.3          # the Kinect moved this far: a new viewpoint, whose hold_s counts afresh
 follow_step_deg: 3.0       # lost, the angle follows the spot's distance as the robot moves, in steps of at least this
 up_s: 2.0                  # s the person must be seen up (torso above low_torso_m) before looking back up
 min_interval_s: 1.0        # s between two commands at least (the motor is not made for constant use)

@@ -20,7 +20,7 @@ low (lying, sitting on the floor). Lost, the person is looked for at the *spot* 
 torso was last seen, kept in a fixed frame: as the robot moves (simple_navigation_goals
 goes to look at the spot from elsewhere) the angle follows the spot's distance, and the
 Kinect looks back up once the spot has been in view (:func:`spot_in_view`) for ``hold_s``
-on end with no one found, or ``hold_max_s`` after the loss. It also looks back up once the
+on end from one place with no one found, or ``hold_max_s`` after the loss. It also looks back up once the
 person is seen up for ``up_s`` or lost getting up. The tilt motor is slow and not made for
 constant use (Kinect for Windows SDK: at most one change a second, and 20 s of rest after
 15 changes), so the policy only moves on those events, when the spot's angle changed by
@@ -107,6 +107,7 @@ class TiltParams:
     close_drop_m: float = 0.05
     hold_s: float = 5.0
     hold_max_s: float = 30.0
+    hold_place_m: float = 0.3
     follow_step_deg: float = 3.0
     up_s: float = 2.0
     min_interval_s: float = 1.0
@@ -115,7 +116,7 @@ class TiltParams:
     def __post_init__(self):
         for name in ("descent_drop_m", "descent_within_s", "low_torso_m", "hold_s", "up_s",
                      "min_interval_s", "settle_s", "vertical_fov_deg", "horizontal_fov_deg",
-                     "max_range_m", "hold_max_s", "follow_step_deg", "front_half_angle_deg", "close_drop_m"):
+                     "max_range_m", "hold_max_s", "hold_place_m", "follow_step_deg", "front_half_angle_deg", "close_drop_m"):
             check_number(name, getattr(self, name), 0, strict=True)
         if self.hold_max_s < self.hold_s:
             raise ValueError(f"hold_max_s ({self.hold_max_s}) must be at least hold_s ({self.hold_s})")
@@ -159,6 +160,7 @@ class TiltPolicy:
         self._lost_at: Optional[float] = None
         self._up_since: Optional[float] = None
         self._spot_in_view_since: Optional[float] = None
+        self._viewed_from: Optional[Tuple[float, float]] = None
         self.spot: Optional[Tuple[float, float]] = None
         self._target = self.params.default_deg
         self._commanded: Optional[float] = None
@@ -231,8 +233,9 @@ class TiltPolicy:
 
     def _look_for_the_lost(self, now: float, camera: Optional[Camera]) -> None:
         """Lost while looking down: follow the spot's distance; give up once it has been in
-        view ``hold_s`` on end (or, with no camera pose, ``hold_s`` after the loss), or
-        ``hold_max_s`` after the loss."""
+        view ``hold_s`` on end from one place (the Kinect moved less than ``hold_place_m``;
+        or, with no camera pose, ``hold_s`` after the loss), or ``hold_max_s`` after the
+        loss."""
         p = self.params
         if now - self._lost_at >= p.hold_max_s:
             return self._back(f"not found in {p.hold_max_s:.0f} s")
@@ -242,8 +245,10 @@ class TiltPolicy:
             return
         tilt = self._motor if self._motor is not None else self._target
         if spot_in_view(camera, self.spot, tilt, p):
-            if self._spot_in_view_since is None:
-                self._spot_in_view_since = now
+            moved = self._viewed_from is not None and \
+                camera.distance_to(*self._viewed_from) >= p.hold_place_m
+            if self._spot_in_view_since is None or moved:    # a new viewpoint: count again
+                self._spot_in_view_since, self._viewed_from = now, (camera.x, camera.y)
             elif now - self._spot_in_view_since >= p.hold_s:
                 return self._back(f"no one at the spot, in view for {p.hold_s:.0f} s")
         else:

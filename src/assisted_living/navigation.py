@@ -349,6 +349,7 @@ class ExplorationScheduler:
         self._track = deque(maxlen=60)        # the newest predictions (about 3 s at 20 Hz)
         self._looking_down = False
         self._spot: Optional[Tuple[float, float]] = None
+        self._search_spot: Optional[Tuple[float, float]] = None   # the spot step's, kept
         self._viewpoints: list = []            # where the spot was looked at from
         self._goal_done_at: Optional[float] = None
 
@@ -437,12 +438,14 @@ class ExplorationScheduler:
             self._steps = [s for s in self.search.order if s != "predicted" or fresh]
             self._last_goal_time = None
             self._look_side = None
-            self._viewpoints = []
+            self._viewpoints, self._search_spot = [], None
 
     def _next_step(self) -> None:
         step = self._steps.pop(0) if self._steps else None
         while step == "spot" and (self._spot is None or self.search.spot_views == 0):
             step = self._steps.pop(0) if self._steps else None      # no spot: skipped
+        if step == "spot":
+            self._search_spot = self._spot     # kept to the step's end, whatever kinect_tilt does
         self.state = self._STEP_STATES.get(step, self.SEARCHING)
         self._turns_left = {"predicted": 1, "look_around": self.search.look_around_turns,
                             "spot": self.search.spot_views}.get(step, 0)
@@ -474,7 +477,7 @@ class ExplorationScheduler:
         if self.state == self.VIEWING_SPOT:
             if self._last_goal_time is not None and not self._viewed(t):
                 return None
-            if self._turns_left == 0 or self._spot is None:
+            if self._turns_left == 0:
                 self._next_step()
                 return self.step(t)
             return "view"
@@ -503,14 +506,15 @@ class ExplorationScheduler:
         ``look`` (or ``face`` without a target) turns by a full turn's share towards
         :meth:`look_side`, ``send`` (or a turn with the robot's pose unknown) is a random
         goal. Raises RuntimeError when no random goal far enough from the robot is found."""
-        if action == "view" and robot is not None and self._spot is not None:
+        spot = self._search_spot
+        if action == "view" and robot is not None and spot is not None:
             plan = self.search
             if not self._viewpoints and \
-                    plan.spot_min_m <= robot.distance_to(*self._spot) <= plan.spot_max_m + SPOT_CLEAR_M:
+                    plan.spot_min_m <= robot.distance_to(*spot) <= plan.spot_max_m + SPOT_CLEAR_M:
                 self._viewpoints.append((robot.x, robot.y))     # it looked from here already
-            view = spot_viewpoint(self._spot, robot, generator, plan, self._viewpoints)
+            view = spot_viewpoint(spot, robot, generator, plan, self._viewpoints)
             if view is None:
-                return face_goal(robot, *self._spot)
+                return face_goal(robot, *spot)
             self._viewpoints.append((view.x, view.y))
             return view
         if action == "face" and robot is not None and target is not None:

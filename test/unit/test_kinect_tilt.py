@@ -209,3 +209,17 @@ def test_lost_close_by_in_front_looks_down_but_not_lost_at_the_side():
         going_down_beside.on_torso(k / 30, (1.0, 0.5, 1.05 - (0.004 * (k - 30) if k > 30 else 0.0)), AT_ORIGIN)
     going_down_beside.on_lost(2.0, AT_ORIGIN)
     assert going_down_beside.looking_down and "0.12 m down" in going_down_beside.reason
+
+
+def test_from_a_new_viewpoint_the_hold_counts_afresh():
+    """The robot backs away with the spot kept in view: each place it looks from gets its
+    hold_s (seen in the hour soak: the hold ran out at the first viewpoint, and the Kinect
+    was level when the robot reached the second)."""
+    policy = TiltPolicy()
+    policy.on_motor(_lost_going_down(policy, distance=2.0))   # the motor got there
+    assert policy.wanted(7.0, AT_ORIGIN) is None           # 3.6 s in view from here
+    farther = Camera(-0.5, 0.0, 0.0, HEIGHT)                # moved 0.5 m back, facing the spot
+    for k in range(49):
+        policy.wanted(7.0 + k / 10, farther)
+    assert policy.looking_down                               # 4.8 s from the new place
+    assert policy.wanted(12.1, farther) == -6.0

@@ -433,3 +433,19 @@ def test_spot_parameters_are_checked():
                 dict(spot_apart_deg=200.0), dict(spot_look_s=0.0), dict(spot_timeout=0.0)):
         with pytest.raises(ValueError, match=list(bad)[-1] if "max" in list(bad)[-1] else list(bad)[0]):
             SearchPlan.from_dict(bad)
+
+
+def test_the_spot_step_keeps_its_spot_when_the_kinect_looks_back_up():
+    plan = SearchPlan(start_after=0.5, looking_down_max=3.0, spot_views=2, spot_look_s=3.0)
+    s = ExplorationScheduler(goal_period=5.0, search=plan)
+    robot = Pose2D(0.3, 0.0, 0.0)
+    s.on_person(0.0, True); s.step(0.0)
+    s.on_person(0.0, False)
+    s.on_looking_down(True)
+    s.on_spot(3.0, 0.0)
+    generator = _generator(_room_with_table())
+    steps = _search_with_goals(s, 0.1, 5.0, robot, generator)
+    assert [a for _, a, _, _ in steps] == ["view"]
+    s.on_looking_down(False)           # kinect_tilt gave up at the first viewpoint
+    later = _search_with_goals(s, 5.1, 12.0, robot, generator)
+    assert later and later[0][1] == "view" and later[0][3] != steps[0][3]

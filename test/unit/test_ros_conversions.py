@@ -144,3 +144,17 @@ def test_lookups_poses_points_and_ages(tf):
     R, t = tf.latest("odom", "base_link").matrix()
     assert np.allclose(R @ [1.0, 0.0, 0.0] + t, [1.0, 3.0, 0.0])
     assert isinstance(goal, PoseStamped)
+
+
+def test_a_publish_racing_the_shutdown_ends_quietly_and_other_failures_are_raised(monkeypatch):
+    import rospy
+    from assisted_living.ros.time import quiet_at_shutdown
+
+    def closed():
+        raise rospy.ROSException("publish() to a closed topic")
+    monkeypatch.setattr(rospy.core, "is_shutdown", lambda: True)
+    assert quiet_at_shutdown(closed)() is None
+    monkeypatch.setattr(rospy.core, "is_shutdown", lambda: False)
+    with pytest.raises(rospy.ROSException):
+        quiet_at_shutdown(closed)()
+    assert quiet_at_shutdown(lambda x: x + 1)(1) == 2

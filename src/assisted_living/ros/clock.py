@@ -6,6 +6,7 @@ import rospy
 from rosgraph_msgs.msg import Clock
 
 from ..sim.clock import SimClock
+from .time import quiet_at_shutdown
 
 
 def start_sim_clock(cfg, wait_s: float = 10.0) -> SimClock:
@@ -18,6 +19,7 @@ def start_sim_clock(cfg, wait_s: float = 10.0) -> SimClock:
     clock.begin(time.monotonic())
     period = 1.0 / cfg.publish_rate
 
+    @quiet_at_shutdown
     def publish():
         while not rospy.core.is_shutdown():
             pub.publish(Clock(clock=rospy.Time.from_sec(clock.now(time.monotonic()))))

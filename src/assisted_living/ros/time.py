@@ -25,6 +25,21 @@ def duration(seconds: float) -> genpy.Duration:
     return genpy.Duration.from_sec(float(seconds))
 
 
+def quiet_at_shutdown(publish):
+    """``publish`` wrapped for a timer or a thread: a publish racing the node's shutdown
+    (rospy closes the topics while the callback runs) ends quietly instead of printing a
+    traceback; any other failure is raised."""
+    import rospy
+
+    def call(*args):
+        try:
+            return publish(*args)
+        except rospy.ROSException:
+            if not rospy.core.is_shutdown():
+                raise
+    return call
+
+
 def spin_at(rate_hz: float, tick, on_time_jump=None) -> None:
     """Call ``tick()`` at ``rate_hz`` (ROS time) until shutdown. When ROS time moves
     backwards (a bag or simulation restarted), ``on_time_jump()`` is called once before the
