@@ -225,8 +225,13 @@ class RandomGoalGenerator:
 
 SEARCH_STEPS = ("spot", "predicted", "look_around", "explore")
 SPOT_CLEAR_M = 0.5
-"""m round the spot where a person lies: the map's line of sight may end in furniture
-there, and the robot's straight way to a viewpoint keeps this far from it."""
+"""m round the spot where a person lies that the robot's straight way to a viewpoint keeps
+clear of (not over the person)."""
+SIGHT_SLACK_M = 0.2
+"""m at the spot's end of the map's line of sight that may cross furniture (a person lying
+against it; the spot is the torso last seen, a few cm from where it comes to rest). More
+would hide a seat: a 0.45 m seat hides a lying torso from a Kinect 1.1 m up 1.5 m away when
+it stands within 0.5 m of the torso."""
 
 
 @dataclass(frozen=True)
@@ -530,7 +535,7 @@ def spot_viewpoint(spot, robot: Pose2D, generator: "RandomGoalGenerator", plan: 
     robot may go (``generator.places()``) nearest to the robot, ``plan.spot_min_m`` to
     ``plan.spot_max_m`` from the spot, at least ``plan.spot_apart_deg`` round the spot from
     each of ``viewpoints`` (where it was looked at from already), whose line of sight to the
-    spot is clear on the map (but for its last ``SPOT_CLEAR_M``) and whose straight way from
+    spot is clear on the map (but for its last ``SIGHT_SLACK_M``) and whose straight way from
     the robot keeps ``SPOT_CLEAR_M`` from the spot (not over the person). None if no place
     qualifies."""
     sx, sy = spot
@@ -552,7 +557,7 @@ def spot_viewpoint(spot, robot: Pose2D, generator: "RandomGoalGenerator", plan: 
     sight = generator.free_cells
     for k in np.flatnonzero(ok)[np.argsort(length[ok], kind="stable")]:
         x, y = (float(v) for v in places[k])
-        if sight is None or sight.line_is_clear((x, y), spot, SPOT_CLEAR_M):
+        if sight is None or sight.line_is_clear((x, y), spot, SIGHT_SLACK_M):
             return Pose2D(x, y, math.atan2(sy - y, sx - x))
     return None
 

@@ -486,3 +486,12 @@ def test_simulator_description_and_output_rates():
     due = [cfg.outputs_due(k) for k in range(6)]
     assert [s for s, _ in due] == [True, False, False, True, False, False]
     assert [m for _, m in due] == [True, False, False, False, False, False]
+
+
+def test_a_scenario_seat_hides_the_person_only_while_it_is_there():
+    wardrobe_like_seat = Box("seat", (1.5, 0.0), (0.6, 1.0), 0.0, 2.0, since=1.0, until=2.0)
+    person = make_person(n=120, boxes=[wardrobe_like_seat])
+    sim = home.HomeSimulator(person, home.KinectSpec(acquire_delay=0.0), start="at_start")
+    seen = {t: sim.step(t, level_view()).in_view for t in (0.0, 0.5, 1.5, 2.5, 3.5)}
+    assert seen == {0.0: True, 0.5: True, 1.5: False, 2.5: True, 3.5: True}
+    assert [b.kind for b in sim.furniture_at(1.5)] == ["seat"] and sim.furniture_at(2.5) == []

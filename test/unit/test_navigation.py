@@ -345,7 +345,7 @@ def _generator(cells=None):
 
 
 def test_a_spot_hidden_behind_furniture_is_looked_at_from_another_side():
-    from assisted_living.navigation import SPOT_CLEAR_M, spot_viewpoint
+    from assisted_living.navigation import SIGHT_SLACK_M, spot_viewpoint
     plan = SearchPlan()
     cells = _room_with_table()
     robot = Pose2D(0.3, 0.0, 0.0)
@@ -353,7 +353,7 @@ def test_a_spot_hidden_behind_furniture_is_looked_at_from_another_side():
     view = spot_viewpoint(spot, robot, _generator(cells), plan, [(robot.x, robot.y)])
     distance = math.hypot(view.x - spot[0], view.y - spot[1])
     assert plan.spot_min_m - 1e-9 <= distance <= plan.spot_max_m + 1e-9
-    assert cells.line_is_clear((view.x, view.y), spot, SPOT_CLEAR_M)
+    assert cells.line_is_clear((view.x, view.y), spot, SIGHT_SLACK_M)
     round_the_spot = abs(wrap_angle(math.atan2(view.y, view.x - 3.0) - math.pi))
     assert round_the_spot >= math.radians(plan.spot_apart_deg) - 1e-9
     assert view.yaw == pytest.approx(math.atan2(spot[1] - view.y, spot[0] - view.x))

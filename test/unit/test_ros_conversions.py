@@ -152,9 +152,13 @@ def test_a_publish_racing_the_shutdown_ends_quietly_and_other_failures_are_raise
 
     def closed():
         raise rospy.ROSException("publish() to a closed topic")
+
+    def other():
+        raise rospy.ROSException("something else")
+    assert quiet_at_shutdown(closed)() is None          # the topic is gone: nothing to do
     monkeypatch.setattr(rospy.core, "is_shutdown", lambda: True)
-    assert quiet_at_shutdown(closed)() is None
+    assert quiet_at_shutdown(other)() is None
     monkeypatch.setattr(rospy.core, "is_shutdown", lambda: False)
     with pytest.raises(rospy.ROSException):
-        quiet_at_shutdown(closed)()
+        quiet_at_shutdown(other)()
     assert quiet_at_shutdown(lambda x: x + 1)(1) == 2

@@ -186,3 +186,26 @@ def test_synthesize_command_is_reproducible(tmp_path, capsys):
                  "--out", str(out)]) == 0
     assert read_sequence(out).extra["scenario"] == "smoke"
     capsys.readouterr()
+
+
+def test_a_seat_is_there_from_its_segment_until_the_person_has_stood_up():
+    """The synthesiser makes a seat wherever the person sits; in an hour of daily life
+    seats there all along filled the room, and a fall landed inside one not yet sat on."""
+    script = {"name": "sit_and_walk", "seed": 4, "subject": {"seed": 100, "index": 0},
+              "sensor": {"x": 0.0, "y": 0.0, "height": 1.1, "yaw_deg": 0.0, "tilt_deg": -5.0},
+              "person": {"x": 3.0, "y": 0.0, "yaw_deg": 180.0},
+              "segments": [{"activity": "walking", "duration": 3.0, "waypoints": [[2.5, 0.5]]},
+                           {"activity": "sitting down", "duration": 5.0},
+                           {"activity": "walking", "duration": 4.0, "waypoints": [[3.5, -0.5]]}]}
+    motion = run(script).motion
+    seats = [b for b in motion.boxes if b.kind == "seat"]
+    assert len(seats) == 1
+    seat = seats[0]
+    labels = np.asarray(motion.labels)
+    times = np.asarray(motion.times)
+    assert seat.since == pytest.approx(times[labels == thesis.SITTING_DOWN][0], abs=0.5)
+    walking_after = times[(labels == thesis.WALKING) & (times > seat.since)]
+    assert seat.since < seat.until <= walking_after[0] + 1e-9
+    assert not seat.present(seat.since - 0.1) and seat.present(seat.since) and not seat.present(seat.until)
+    # the sensor is not hidden by a seat that is not there
+    assert seat.moved(0.0, 0.0, 0.0).until == seat.until

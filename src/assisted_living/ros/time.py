@@ -27,15 +27,17 @@ def duration(seconds: float) -> genpy.Duration:
 
 def quiet_at_shutdown(publish):
     """``publish`` wrapped for a timer or a thread: a publish racing the node's shutdown
-    (rospy closes the topics while the callback runs) ends quietly instead of printing a
-    traceback; any other failure is raised."""
+    (rospy closes the topics while the callback runs, and a daemon thread can still be
+    running during the interpreter's exit) ends quietly instead of printing a traceback;
+    any other failure is raised."""
     import rospy
 
     def call(*args):
         try:
             return publish(*args)
-        except rospy.ROSException:
-            if not rospy.core.is_shutdown():
+        except rospy.ROSException as exc:
+            if not (rospy.core.is_shutdown() or rospy.core.is_shutdown_requested()
+                    or "closed topic" in str(exc)):
                 raise
     return call
 

@@ -23,6 +23,7 @@ No ROS here; ``nodes/home_sim`` reads the Kinect's pose from tf, calls
   finished saying its question, the scripted reply is due ``delay`` s later.
 The demo's bookkeeping and checks are in :mod:`assisted_living.sim.run_report`.
 """
+import dataclasses
 import math
 import os
 from dataclasses import dataclass, field
@@ -351,7 +352,9 @@ def _with_lead_in(standing, script):
     positions = np.concatenate([standing.sequence.positions[keep], script.sequence.positions])[order]
     valid = np.concatenate([standing.sequence.valid[keep], script.sequence.valid])[order]
     observed = _Observed(index[order] / rate, positions, valid)
-    motion = _Motion(joints, times, labels, events, list(b.boxes), rate)
+    boxes = [dataclasses.replace(box, since=box.since + shift if box.since > 0 else 0.0,
+                                 until=box.until + shift) for box in b.boxes]
+    motion = _Motion(joints, times, labels, events, boxes, rate)
     return _Joined(script.name, motion, script.sensor_pose, observed)
 
 
@@ -554,6 +557,11 @@ class HomeSimulator:
     def started(self) -> bool:
         return self.start == "at_start" or self.found_time is not None
 
+    def furniture_at(self, now: float, furniture: SequenceType = ()) -> list:
+        """``furniture`` (the home's own) and the scenario's pieces there at ``now``."""
+        t = self.scenario_time(now)
+        return list(furniture) + [b for b in self.person.boxes if b.present(t)]
+
     @property
     def person_fallen(self) -> bool:
         """The person's true activity, as of the last step, is falling down."""
@@ -574,7 +582,8 @@ class HomeSimulator:
         t = self.scenario_time(now)
         frame = self.person.frame_at(t)
         joints = self.person.joints[frame]
-        unseen = "no Kinect pose" if view is None else self.kinect.why_unseen(joints, view, self.occluders)
+        unseen = "no Kinect pose" if view is None else self.kinect.why_unseen(
+            joints, view, [b for b in self.occluders if b.present(t)])
         in_view = not unseen
         if not in_view:
             self._in_view_since = None

@@ -18,6 +18,8 @@ root (pelvis) position follows from physics-like rules, frame by frame, in
 labels every frame and returns a :class:`SyntheticMotion` in the world (room) frame:
 x, y on the floor, z up, metres.
 """
+import dataclasses
+import math
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Sequence as SequenceType, Tuple
 
@@ -35,7 +37,11 @@ class Box:
     """Furniture: a box, ``size`` (length along its yaw, width), from ``bottom`` up to ``height``.
 
     ``support``: landmarks above it rest on its top (seat, sofa, bed); ``occluder``: it hides
-    what is behind it from the sensor (a desk top and its front panel, a sofa).
+    what is behind it from the sensor (a desk top and its front panel, a sofa). It is there
+    from ``since`` to ``until`` (s of the motion): the synthesiser puts a seat where the
+    person sits down, so in a long scenario a seat is there only from its segment until the
+    person has stood up from it (an hour of daily life would otherwise fill the room with
+    seats, present before they were sat on, and a later fall could land inside one).
     """
 
     kind: str
@@ -46,6 +52,13 @@ class Box:
     support: bool = True
     occluder: bool = True
     bottom: float = 0.0
+    since: float = 0.0
+    until: float = math.inf
+
+    def present(self, t) -> np.ndarray:
+        """Whether the box is there at motion time(s) ``t`` (s)."""
+        t = np.asarray(t, dtype=float)
+        return (t >= self.since) & (t < self.until)
 
     def local(self, xy: np.ndarray) -> np.ndarray:
         c, s = np.cos(self.yaw), np.sin(self.yaw)
@@ -60,7 +73,8 @@ class Box:
         c, s = np.cos(dyaw), np.sin(dyaw)
         x, y = self.center
         return Box(self.kind, (c * x - s * y + dx, s * x + c * y + dy), self.size,
-                   self.yaw + dyaw, self.height, self.support, self.occluder, self.bottom)
+                   self.yaw + dyaw, self.height, self.support, self.occluder, self.bottom,
+                   self.since, self.until)
 
     def as_dict(self) -> Dict:
         return {"kind": self.kind, "center": [float(v) for v in self.center],
@@ -364,6 +378,9 @@ class MotionBuilder:
         return max(1, int(round(seconds * self.rate_hz)))
 
     def add_box(self, box: Box) -> Box:
+        """Add furniture; a box with the default ``since`` is there from now on."""
+        if box.since == 0.0:
+            box = dataclasses.replace(box, since=self.n_frames / self.rate_hz)
         self.boxes.append(box)
         self.solver.boxes = self.boxes
         return box

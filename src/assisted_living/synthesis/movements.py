@@ -623,12 +623,13 @@ def standing_up(b: MotionBuilder, duration: float = None):
 
 
 def _release_seat(b: MotionBuilder):
-    """Once standing, the seat no longer supports the person (it stays as an occluder)."""
+    """Once standing, the seat no longer supports the person, and is gone: the synthesiser
+    makes a seat wherever the person sits (Box, ``until``)."""
     if b.seat is not None:
         i = b.boxes.index(b.seat)
         s = b.seat
         b.boxes[i] = Box(s.kind, s.center, s.size, s.yaw, s.height, support=False,
-                         occluder=s.occluder)
+                         occluder=s.occluder, since=s.since, until=b.n_frames / b.rate_hz)
         b.solver.boxes = b.boxes
         b.seat = None
 

@@ -256,7 +256,7 @@ def observe(joints_world: np.ndarray, times: np.ndarray, joint_model: str, pose,
     occluded = np.zeros((n, j), dtype=bool)
     for box in boxes:
         if box.occluder:
-            occluded |= _ray_hits_box(origin, joints_world, box)
+            occluded |= _ray_hits_box(origin, joints_world, box) & box.present(times)[:, None]
     if model.self_occlusion:
         top = joints_world[:, jm.index("neck" if "neck" in names else "shoulder_center")]
         if "hip_center" in names:
