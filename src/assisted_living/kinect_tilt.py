@@ -32,6 +32,7 @@ from collections import deque
 from dataclasses import dataclass, fields
 from typing import Dict, Mapping, Optional, Tuple
 
+from .navigation import wrap_angle
 from .params import check_number, config_from_params, reject_unknown
 from .synthesis.sensor import FOV_H_DEG, FOV_V_DEG
 
@@ -67,8 +68,7 @@ class Camera:
 
     def bearing_to(self, x: float, y: float) -> float:
         """The point's direction from the optical axis (rad, counter-clockwise)."""
-        b = math.atan2(y - self.y, x - self.x) - self.yaw
-        return (b + math.pi) % (2.0 * math.pi) - math.pi
+        return wrap_angle(math.atan2(y - self.y, x - self.x) - self.yaw)
 
 
 def spot_in_view(camera: Camera, spot, tilt_deg: float, params: "TiltParams") -> bool:

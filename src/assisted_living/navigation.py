@@ -147,11 +147,9 @@ class FreeCells:
             return True
         steps = max(2, int(math.ceil(usable / (0.5 * self.resolution))) + 1)
         f = np.linspace(0.0, usable / length if length else 0.0, steps)
-        o = self._origin
-        c, s = math.cos(o.yaw), math.sin(o.yaw)
-        dx, dy = x0 + f * (x1 - x0) - o.x, y0 + f * (y1 - y0) - o.y
-        cols = np.floor((c * dx + s * dy) / self.resolution).astype(int)
-        rows = np.floor((-s * dx + c * dy) / self.resolution).astype(int)
+        local_x, local_y = self._origin.to_local(x0 + f * (x1 - x0), y0 + f * (y1 - y0))
+        cols = np.floor(local_x / self.resolution).astype(int)
+        rows = np.floor(local_y / self.resolution).astype(int)
         height, width = self._free.shape
         inside = (rows >= 0) & (rows < height) & (cols >= 0) & (cols < width)
         return bool(inside.all() and self._free[rows, cols].all())
@@ -545,7 +543,7 @@ def spot_viewpoint(spot, robot: Pose2D, generator: "RandomGoalGenerator", plan: 
     ok = (distance >= plan.spot_min_m) & (distance <= plan.spot_max_m)
     direction = np.arctan2(offset[:, 1], offset[:, 0])
     for vx, vy in viewpoints:
-        apart = np.abs((direction - math.atan2(vy - sy, vx - sx) + math.pi) % (2 * math.pi) - math.pi)
+        apart = np.abs(wrap_angle(direction - math.atan2(vy - sy, vx - sx)))
         ok &= apart >= math.radians(plan.spot_apart_deg)
     travel = places - np.array([robot.x, robot.y])
     length = np.hypot(travel[:, 0], travel[:, 1])
