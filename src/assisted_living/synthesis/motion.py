@@ -72,9 +72,8 @@ class Box:
     def moved(self, dx: float, dy: float, dyaw: float) -> "Box":
         c, s = np.cos(dyaw), np.sin(dyaw)
         x, y = self.center
-        return Box(self.kind, (c * x - s * y + dx, s * x + c * y + dy), self.size,
-                   self.yaw + dyaw, self.height, self.support, self.occluder, self.bottom,
-                   self.since, self.until)
+        return dataclasses.replace(self, center=(c * x - s * y + dx, s * x + c * y + dy),
+                                   yaw=self.yaw + dyaw)
 
     def as_dict(self) -> Dict:
         return {"kind": self.kind, "center": [float(v) for v in self.center],

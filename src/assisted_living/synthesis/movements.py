@@ -14,6 +14,7 @@ walking, of Novacheck (Gait & Posture 1998) for running, and of the fall-kinemat
 literature (falls lose their height in 0.5-1.5 s; e.g. Bourke et al. 2007)
 for falls; see docs/synthesis.md.
 """
+import dataclasses
 from dataclasses import dataclass
 from typing import Callable, Dict, Optional, Tuple
 
@@ -627,9 +628,7 @@ def _release_seat(b: MotionBuilder):
     makes a seat wherever the person sits (Box, ``until``)."""
     if b.seat is not None:
         i = b.boxes.index(b.seat)
-        s = b.seat
-        b.boxes[i] = Box(s.kind, s.center, s.size, s.yaw, s.height, support=False,
-                         occluder=s.occluder, since=s.since, until=b.n_frames / b.rate_hz)
+        b.boxes[i] = dataclasses.replace(b.seat, support=False, until=b.n_frames / b.rate_hz)
         b.solver.boxes = b.boxes
         b.seat = None
 
