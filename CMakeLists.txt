@@ -16,7 +16,8 @@ generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 
 catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
 
-file(GLOB NODE_SCRIPTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/nodes/*)
+# files only: a test that imports a node leaves nodes/__pycache__/
+file(GLOB NODE_SCRIPTS LIST_DIRECTORIES false CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/nodes/*)
 catkin_install_python(PROGRAMS ${NODE_SCRIPTS} scripts/assisted-living
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY launch config models msg

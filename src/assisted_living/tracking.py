@@ -72,6 +72,11 @@ def is_future(stamp_ns: int, now_ns: int, lost_timeout_ns: int) -> bool:
     return stamp_ns - now_ns > lost_timeout_ns
 
 
+def future_warning(user_id: int, stamp_ns: int, now_ns: int) -> str:
+    return (f"user {user_id}'s frames are stamped {(stamp_ns - now_ns) / NS_PER_S:.2f} s after "
+            "the clock (the tracker's clock is off, or time went back): dropped")
+
+
 def quaternion_matrix(q) -> np.ndarray:
     """Rotation matrix of the quaternion ``(x, y, z, w)`` (normalised first)."""
     x, y, z, w = np.asarray(q, dtype=float) / np.linalg.norm(q)
@@ -522,9 +527,7 @@ class SkeletonTracker:
                        else [self.reader.sample_torso(source, uid)])
             newest = self.reader.newest_stamp(samples)
             if newest is not None and is_future(newest, now_ns, self.lost_timeout_ns):
-                out.append(f"user {uid}'s frames are stamped {(newest - now_ns) / NS_PER_S:.2f} s "
-                           "after the clock (the tracker's clock is off, or time went back): "
-                           "dropped")
+                out.append(future_warning(uid, newest, now_ns))
         return out
 
     def update(self, source, now_ns: int, wall_ns: Optional[int] = None) -> TrackerUpdate:
@@ -600,6 +603,8 @@ class SkeletonTracker:
         newest = self.reader.newest_stamp(samples)
         if newest is None or (self._handled_ns is not None and newest <= self._handled_ns):
             return out
+        if self._arrived_from_future(out, newest, now_ns):
+            return out
         if newest != self._pending_newest:    # first sight of this tick: it may wait a little
             self._pending_newest, self._pending_since = newest, now_ns
         result = self.reader.assemble(samples, self.user_id, after_ns=self._handled_ns,
@@ -623,6 +628,17 @@ class SkeletonTracker:
                                 f"{self.lost_timeout_ns / NS_PER_S:.2f} s while the queued /tf "
                                 "comes in")
         return self._hold_until_wall_ns is not None and wall_ns < self._hold_until_wall_ns
+
+    def _arrived_from_future(self, out: TrackerUpdate, stamp_ns: int, now_ns: int) -> bool:
+        """Whether a tick is from the future (:func:`is_future`). /tf comes in on another
+        thread: a tick can arrive after :meth:`future_frames` looked and before the ticks
+        are read. Taken, its stamp would hold back every good tick after it; it is dropped,
+        and the source is to be cleared, as in :meth:`update`."""
+        if not is_future(stamp_ns, now_ns, self.lost_timeout_ns):
+            return False
+        out.warnings.append(future_warning(self.user_id, stamp_ns, now_ns))
+        out.clear_source = True
+        return True
 
     def _take(self, out: TrackerUpdate, result: AssembleResult) -> None:
         if result.dropped:
@@ -652,6 +668,8 @@ class SkeletonTracker:
         ticks = group_ticks(per_joint, self.reader.sync_tolerance_ns)
         for k, samples in enumerate(ticks):
             newest = self.reader.newest_stamp(samples)
+            if self._arrived_from_future(out, newest, now_ns):
+                return                   # in stamp order: the rest are from the future too
             if k == len(ticks) - 1 and any(s is None for s in samples):
                 first = min(s.stamp_ns for s in samples if s is not None)
                 if first != self._pending_newest:

@@ -271,6 +271,66 @@ def test_each_tick_comes_out_once_and_lost_after_timeout():
     assert back.frame is not None and [c.state for c in back.changes] == [TRACKED]
 
 
+class _ArrivesDuringPoll(Source):
+    """A logged source that gets one more tf message while the tracker reads it (/tf comes
+    in on the listener's thread): after the poll's check for future frames, before its
+    read of the tick log."""
+
+    def __init__(self, buffer):
+        super().__init__(buffer)
+        self.arriving = None
+
+    def ticks(self, parent, child, after_ns):
+        if self.arriving is not None:
+            arriving, self.arriving = self.arriving, None
+            arriving(self)
+        return super().ticks(parent, child, after_ns)
+
+
+@pytest.mark.parametrize("logged", [True, False])
+def test_a_future_tick_arriving_during_a_poll_is_dropped_and_later_ticks_come_out(logged):
+    seq = walking_in_place(8)
+    buffer = _ArrivesDuringPoll(tf2_ros.Buffer(debug=False))
+    if not logged:
+        buffer.tick_log = None          # ticks() then answers None: the tracker samples tf
+    tracker = _tracker(lost_timeout=0.3, settle_time=0.0)
+    for k in range(3):
+        fill(buffer, 1, seq.positions[k], [0, 0, 0, 1], T0 + k * TICK)
+        assert len(tracker.update(buffer, T0 + k * TICK + 1000).frames) == 1
+    now = T0 + 3 * TICK + 1000
+    future = lambda source: fill(source, 1, seq.positions[3], [0, 0, 0, 1], now + 10 * NS_PER_S)
+    if logged:
+        buffer.arriving = future
+    else:                               # the sampling path reads tf twice per poll
+        reads = [0]
+        sample_user = tracker.reader.sample_user
+
+        def second_read_sees_it(source, uid):
+            reads[0] += 1
+            if reads[0] == 2:
+                future(source)
+            return sample_user(source, uid)
+        tracker.reader.sample_user = second_read_sees_it
+        fill(buffer, 1, seq.positions[3], [0, 0, 0, 1], T0 + 3 * TICK)
+    racing = tracker.update(buffer, now)
+    assert all(f.stamp_ns < now + NS_PER_S for f in racing.frames)
+    assert racing.clear_source and any("after the clock" in w for w in racing.warnings)
+    if not logged:
+        tracker.reader.sample_user = sample_user
+    buffer.buffer.clear()               # tf_listener clears the source
+    if buffer.tick_log is not None:
+        buffer.tick_log.clear()
+    stamps = []
+    for k in range(4, 8):
+        fill(buffer, 1, seq.positions[k], [0, 0, 0, 1], T0 + k * TICK)
+        out = tracker.update(buffer, T0 + k * TICK + 1000)
+        assert not out.changes
+        stamps += [f.stamp_ns for f in out.frames]
+    assert len(stamps) == 4 and max(abs(a - (T0 + k * TICK)) for a, k in
+                                    zip(stamps, range(4, 8))) < STAMP_TOL_NS
+    assert tracker.state == TRACKED
+
+
 def _stalled_listener(tracker, buffer, seq, wall):
     """Ticks 0-9 polled on time; then the process stalls 0.5 s: its clock catches up at once,
     ticks 10-24 are still queued; they come in over the next polls. The updates, in order."""
