@@ -11,6 +11,8 @@ descent_within_s: 1.0      # ... s, or below low_torso_m: look down at where the
 low_torso_m: 0.45          # m above the floor: a lower torso is lying or sitting on the floor (seated on a chair it is 0.5 m or more)
 front_half_angle_deg: 18.5 # or lost nearer than a lying torso is in view, this close to the optical axis (the 57 deg view's half less 10: not walked out sideways) ...
 close_drop_m: 0.05         # ... or with the torso this far down (close up a fall leaves the view early: seen at 0.12 m in the simulated home)
+search_deg: -15.0          # no one tracked for search_after_s: the tilt of the search (a standing torso in view at any distance, a lying one from 1.4 m; -6: from 1.8 m)
+search_after_s: 2.0        # s; shorter losses (the tracker flapping) do not move the motor
 hold_s: 5.0                # s the spot where the person was lost is in view on end from one place, no one found (the tilt takes ~1.5 s, NiTE's pick-up ~0.3-1 s), then back to default_deg
 hold_max_s: 30.0           # s after the loss at most (the robot going to look at the spot from elsewhere takes ~10 s)
 hold_place_m: 0.3          # the Kinect moved this far: a new viewpoint, whose hold_s counts afresh

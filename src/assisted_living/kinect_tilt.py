@@ -21,7 +21,10 @@ torso was last seen, kept in a fixed frame: as the robot moves (simple_navigatio
 goes to look at the spot from elsewhere) the angle follows the spot's distance, and the
 Kinect looks back up once the spot has been in view (:func:`spot_in_view`) for ``hold_s``
 on end from one place with no one found, or ``hold_max_s`` after the loss. It also looks back up once the
-person is seen up for ``up_s`` or lost getting up. The tilt motor is slow and not made for
+person is seen up for ``up_s`` or lost getting up. No one tracked for ``search_after_s``
+(not a flap of the tracker), it tilts to ``search_deg`` for the search: -15 degrees shows a
+standing torso at any distance and a lying one from 1.4 m (at -6: from 1.8 m), and it
+looks level again once someone is found up. The tilt motor is slow and not made for
 constant use (Kinect for Windows SDK: at most one change a second, and 20 s of rest after
 15 changes), so the policy only moves on those events, when the spot's angle changed by
 ``follow_step_deg``, and never twice within ``min_interval_s``.
@@ -86,7 +89,8 @@ def spot_in_view(camera: Camera, spot, tilt_deg: float, params: "TiltParams") ->
 
 def look_down_angle(height: float, distance: float, min_deg: float) -> float:
     """The tilt (up positive) that centres a lying torso ``distance`` m away, not below
-    ``min_deg``."""
+    ``min_deg``. (An angle midway to a standing torso, so that a person who did not fall is
+    found at once, missed more falls: docs/navigation.md.)"""
     return max(min_deg, -math.degrees(math.atan2(height - LYING_TORSO_M, max(distance, 0.1))))
 
 
@@ -105,6 +109,8 @@ class TiltParams:
     low_torso_m: float = 0.45
     front_half_angle_deg: float = 18.5
     close_drop_m: float = 0.05
+    search_deg: float = -15.0
+    search_after_s: float = 2.0
     hold_s: float = 5.0
     hold_max_s: float = 30.0
     hold_place_m: float = 0.3
@@ -116,12 +122,16 @@ class TiltParams:
     def __post_init__(self):
         for name in ("descent_drop_m", "descent_within_s", "low_torso_m", "hold_s", "up_s",
                      "min_interval_s", "settle_s", "vertical_fov_deg", "horizontal_fov_deg",
-                     "max_range_m", "hold_max_s", "hold_place_m", "follow_step_deg", "front_half_angle_deg", "close_drop_m"):
+                     "max_range_m", "hold_max_s", "hold_place_m", "follow_step_deg", "front_half_angle_deg", "close_drop_m",
+                     "search_after_s"):
             check_number(name, getattr(self, name), 0, strict=True)
         if self.hold_max_s < self.hold_s:
             raise ValueError(f"hold_max_s ({self.hold_max_s}) must be at least hold_s ({self.hold_s})")
-        for name in ("default_deg", "min_deg", "max_deg"):
+        for name in ("default_deg", "min_deg", "max_deg", "search_deg"):
             check_number(name, getattr(self, name), -31.0, 31.0)   # the motor's range
+        if not self.min_deg <= self.search_deg <= self.max_deg:
+            raise ValueError(f"search_deg ({self.search_deg}) must be within min_deg "
+                             f"({self.min_deg}) and max_deg ({self.max_deg})")
         if not self.min_deg <= self.default_deg <= self.max_deg:
             raise ValueError(f"default_deg ({self.default_deg}) must be within min_deg "
                              f"({self.min_deg}) and max_deg ({self.max_deg})")
@@ -161,6 +171,8 @@ class TiltPolicy:
         self._up_since: Optional[float] = None
         self._spot_in_view_since: Optional[float] = None
         self._viewed_from: Optional[Tuple[float, float]] = None
+        self._missing_since: Optional[float] = None   # no one tracked since
+        self._searching = False
         self.spot: Optional[Tuple[float, float]] = None
         self._target = self.params.default_deg
         self._commanded: Optional[float] = None
@@ -181,9 +193,11 @@ class TiltPolicy:
         self._torso.append((t, x, y, z))
         while self._torso and self._torso[0][0] < t - p.descent_within_s:
             self._torso.popleft()
-        self._lost_at = self._spot_in_view_since = None
+        self._lost_at = self._spot_in_view_since = self._missing_since = None
         distance = camera.distance_to(x, y)
-        if self.looking_down:
+        if self._searching and z >= p.low_torso_m:
+            self._back(f"found up ({z:.2f} m) at {distance:.2f} m")
+        elif self.looking_down:
             if z >= p.low_torso_m:
                 self._up_since = t if self._up_since is None else self._up_since
                 if t - self._up_since >= p.up_s:
@@ -198,6 +212,8 @@ class TiltPolicy:
 
     def on_lost(self, t: float, camera: Camera) -> None:
         p = self.params
+        if self._missing_since is None:
+            self._missing_since = t
         if not self._torso:
             return
         _, x, y, z = self._torso[-1]
@@ -223,11 +239,13 @@ class TiltPolicy:
         self.spot = spot
         self._target = look_down_angle(camera.height, camera.distance_to(*spot), self.params.min_deg)
         self._looking_down_since, self._up_since, self._spot_in_view_since = t, None, None
+        self._searching = False
         self.reason = f"looking down: {why}"
 
     def _back(self, why: str) -> None:
         self._target = self.params.default_deg
         self._looking_down_since = self._up_since = self._lost_at = self._spot_in_view_since = None
+        self._searching = False
         self.spot = None
         self.reason = f"back to {self.params.default_deg:.0f} deg: {why}"
 
@@ -268,8 +286,14 @@ class TiltPolicy:
         reached ``settle_s`` after it was sent (lost before the driver subscribed, or the
         driver restarted) is sent again."""
         p = self.params
+        before = self.reason
         if self.looking_down and self._lost_at is not None:
             self._look_for_the_lost(now, camera)
+        if (not self.looking_down and not self._searching and self._missing_since is not None
+              and now - self._missing_since >= p.search_after_s):
+            self._searching, self._target = True, p.search_deg
+            why = f"searching: no one tracked for {now - self._missing_since:.1f} s"
+            self.reason = f"{self.reason}; {why}" if self.reason != before else why   # gave up now
         if self._commanded is not None and abs(self._target - self._commanded) < 0.5:
             unreached = self._motor is not None and abs(self._motor - self._target) > 1.0
             if not (unreached and now - self._commanded_at >= p.settle_s):

@@ -23,6 +23,40 @@ def test_the_view_of_the_home_robot_misses_a_lying_person_closer_than_1_8_m():
         assert nearest_visible(HEIGHT, tilt, 43.0, LYING_TORSO_M) < distance
 
 
+def test_a_search_longer_than_search_after_s_tilts_to_search_deg_and_a_find_ends_it():
+    policy = TiltPolicy()
+    assert policy.wanted(0.0, AT_ORIGIN) == -6.0
+    _standing(policy, 0.0, 2.0, distance=3.5)
+    policy.on_lost(2.0, AT_ORIGIN)                        # walked out sideways: no look-down
+    assert not policy.looking_down and policy.wanted(3.9, AT_ORIGIN) is None
+    _standing(policy, 3.9, 0.5, distance=3.5)             # back within 2 s (a flap): no move
+    policy.on_lost(4.4, AT_ORIGIN)
+    assert policy.wanted(6.3, AT_ORIGIN) is None
+    policy.on_lost(5.4, AT_ORIGIN)                        # tracking_state repeats LOST
+    assert policy.wanted(6.5, AT_ORIGIN) == -15.0 and "searching" in policy.reason
+    assert policy.wanted(30.0, AT_ORIGIN) is None         # held while no one is found
+    _standing(policy, 30.0, 0.1, distance=2.5)            # found standing: level again
+    assert policy.wanted(30.1, AT_ORIGIN) == -6.0 and "found up" in policy.reason
+    # found lying close by: looks down at them (the search tilt shows them from 1.4 m)
+    policy.on_lost(31.0, AT_ORIGIN)
+    assert policy.wanted(33.0, AT_ORIGIN) == -15.0
+    assert policy.reason == "searching: no one tracked for 2.0 s"   # not the last find's
+    _standing(policy, 34.0, 0.1, distance=1.5, z=0.15)
+    assert policy.looking_down and policy.wanted(34.1, AT_ORIGIN) == pytest.approx(
+        look_down_angle(HEIGHT, 1.5, -27.0))
+
+
+def test_a_look_down_that_finds_no_one_gives_way_to_the_search_tilt():
+    policy = TiltPolicy(TiltParams(hold_s=2.0))
+    policy.wanted(0.0, AT_ORIGIN)
+    _standing(policy, 0.0, 2.0, distance=2.0, z=0.3)      # seen low: looks down
+    policy.on_lost(2.0, AT_ORIGIN)
+    assert policy.wanted(2.0, AT_ORIGIN) == pytest.approx(look_down_angle(HEIGHT, 2.0, -27.0))
+    assert policy.wanted(3.0, AT_ORIGIN) is None
+    assert policy.wanted(4.1, AT_ORIGIN) == -15.0         # held 2 s, still no one: searching
+    assert not policy.looking_down
+
+
 def _standing(policy, t0, seconds, distance=2.5, z=1.05):
     for k in range(int(seconds * 30)):
         policy.on_torso(t0 + k / 30, (distance, 0.0, z), AT_ORIGIN)
@@ -41,8 +75,9 @@ def test_lost_going_down_looks_down_holds_then_looks_back_up():
     assert policy.wanted(3.5, AT_ORIGIN) is None
     policy.on_lost(4.4, AT_ORIGIN)                        # tracking_state repeats LOST
     assert policy.wanted(8.3, AT_ORIGIN) is None          # the spot in view, no one: held
-    assert policy.wanted(8.5, AT_ORIGIN) == -6.0          # in view hold_s on end: back up
-    assert not policy.looking_down and policy.spot is None
+    assert policy.wanted(8.5, AT_ORIGIN) == -15.0         # in view hold_s on end: gives up;
+    assert not policy.looking_down and policy.spot is None   # still no one: the search tilt
+    assert "no one at the spot" in policy.reason
 
 
 def test_seen_lying_stays_down_and_looks_up_once_the_person_is_up():
@@ -165,8 +200,9 @@ def test_while_the_robot_goes_to_look_from_elsewhere_the_kinect_keeps_looking_do
     policy.on_motor(angle)
     assert "1.60 m away" in policy.reason
     assert policy.wanted(18.4, viewpoint) is None and policy.looking_down
-    assert policy.wanted(18.6, viewpoint) == -6.0           # in view 5 s, no one: back up
-    assert "no one at the spot" in policy.reason
+    assert policy.wanted(18.6, viewpoint) == -15.0          # in view 5 s, no one: gives up,
+    assert not policy.looking_down                           # still lost: the search tilt
+    assert "no one at the spot" in policy.reason and "searching" in policy.reason
 
 
 def test_lost_looking_down_gives_up_after_hold_max_s_however_the_robot_moves():
@@ -174,13 +210,13 @@ def test_lost_looking_down_gives_up_after_hold_max_s_however_the_robot_moves():
     _lost_going_down(policy)
     away = Camera(0.0, 0.0, math.pi, HEIGHT)
     assert all(policy.wanted(3.4 + k / 10, away) is None for k in range(1, 119))
-    assert policy.wanted(15.4, away) == -6.0 and "not found in 12 s" in policy.reason
+    assert policy.wanted(15.4, away) == -15.0 and "not found in 12 s" in policy.reason
 
 
 def test_without_the_camera_pose_the_hold_counts_from_the_loss():
     policy = TiltPolicy()
     _lost_going_down(policy)
-    assert policy.wanted(8.3) is None and policy.wanted(8.5) == -6.0
+    assert policy.wanted(8.3) is None and policy.wanted(8.5) == -15.0
 
 
 def test_hold_max_s_below_hold_s_is_refused():
@@ -222,4 +258,4 @@ def test_from_a_new_viewpoint_the_hold_counts_afresh():
     for k in range(49):
         policy.wanted(7.0 + k / 10, farther)
     assert policy.looking_down                               # 4.8 s from the new place
-    assert policy.wanted(12.1, farther) == -6.0
+    assert policy.wanted(12.1, farther) == -15.0 and not policy.looking_down
