@@ -54,6 +54,10 @@ ask_for_help:
   not_up_text: "I cannot see you get up. I am calling for help."
   # Decisions that show the person up; only one decided from frames after the fall counts.
   upright_activities: [walking, standing still, sitting down, working on computer, talking on the phone]
+  # After help was called, the person not seen up since (an upright decision from frames after
+  # the fall): a new fall decision is the same incident, not asked again; this long after the
+  # call it is asked again, a new incident (a long lie).
+  still_down_ask_again_after: 120.0   # s
 
 following:
   start_text: "OK, I will follow you."

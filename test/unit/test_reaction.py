@@ -8,7 +8,7 @@ from assisted_living import activities
 from assisted_living import reaction as rx
 from assisted_living.reaction import (ASKING, CALLING_FOR_HELP, FOLLOWING, MONITORING,
                                       WAITING_FOR_ANSWER, WARNING, ActivityEvent, CallForHelp,
-                                      EnableFollower, Listen, Note, ReactionMachine,
+                                      EnableFollower, HelpAsked, Listen, Note, ReactionMachine,
                                       ReactionTable, ReactionTableError, Say, StateChange)
 from assisted_living.speech.vocabulary import normalise_phrase
 
@@ -186,6 +186,8 @@ def test_phrases_are_normalised_as_the_recogniser_publishes_them():
     ({"ask_for_help__confirm_question": " "}, "ask_for_help.confirm_question: must not be empty"),
     ({"ask_for_help__confirm_timeout": 0}, "ask_for_help.confirm_timeout: must be > 0"),
     ({"ask_for_help__get_up_timeout": -1}, "ask_for_help.get_up_timeout: must be > 0"),
+    ({"ask_for_help__still_down_ask_again_after": 0},
+     "ask_for_help.still_down_ask_again_after: must be > 0"),
     ({"ask_for_help__upright_activities": []}, "ask_for_help.upright_activities: must be a non-empty"),
     ({"ask_for_help__upright_activities": "walking"}, "must be a non-empty list of activity labels"),
     ({"ask_for_help__upright_activities": ["walkin"]}, "did you mean 'walking'"),
@@ -703,6 +705,41 @@ def test_calling_for_help_holds_until_every_incident_is_acknowledged(table):
     effects = d.m.on_acknowledged(0, d.t + 1)
     assert d.state == MONITORING and Listen(True) in effects
     assert d.m.on_acknowledged(0, d.t + 2) == []
+
+
+def _helped_and_acknowledged(d):
+    """Fall -> "yes" -> help called -> the caregiver acknowledges: monitoring again."""
+    d.to_waiting()
+    d.hear("yes")
+    d.m.on_acknowledged(0, d.at(30.0).t)
+    assert d.state == MONITORING
+    return d.t
+
+
+def test_a_person_still_down_after_help_is_not_asked_again_until_a_long_lie(table):
+    d = Driver(table)
+    acknowledged = _helped_and_acknowledged(d)
+    again_after = table.dialogue.still_down_ask_again_after
+    called = acknowledged - 30.0
+    for dt in (1.0, 5.0, 40.0):                  # the lying windows still decide "falling down"
+        effects = d.activity("falling down", dt=dt)
+        assert not _says(effects) and not _of(effects, HelpAsked) and d.state == MONITORING
+        assert any("the same incident" in n.text for n in _of(effects, Note))
+    effects = d.activity("falling down", dt=called + again_after - d.t)   # a long lie
+    assert d.state == ASKING and _says(effects) == [table.dialogue.question]
+    assert any("still down" in n.text for n in _of(effects, Note))
+
+
+def test_seen_up_after_help_a_new_fall_is_asked_at_once(table):
+    d = Driver(table)
+    _helped_and_acknowledged(d)
+    over_the_fall = d.activity("standing still", window=60.0)   # frames from before the call
+    assert not any("seen up" in n.text for n in _of(over_the_fall, Note))
+    assert not _says(d.activity("falling down", dt=1.0))
+    up = d.activity("walking", dt=WINDOW)        # frames after the fall: seen up
+    assert any("seen up" in n.text for n in _of(up, Note))
+    effects = d.activity("falling down", dt=2.0)
+    assert d.state == ASKING and _says(effects) == [table.dialogue.question]
 
 
 # --- following -------------------------------------------------------------------------

@@ -134,6 +134,8 @@ class ReactionMachine:
         self._no_phrase = ""                     # the last of them
         self._seen_up_as = ""                    # the upright decision seen since the fall
         self._up_deadline: Optional[float] = None  # not seen up by then: call for help
+        # (when, the fall decision's window end) of the last call for help, until seen up after it
+        self._helped: Optional[Tuple[float, float]] = None
         self._listening: Optional[bool] = None
         self._tracked_user: Optional[int] = None
         self._tracked_at = -math.inf
@@ -344,6 +346,8 @@ class ReactionMachine:
         if self._trigger is not None and self._state in (ASKING, WAITING_FOR_ANSWER):
             self._dialogue_activity(event, reaction)
             return
+        if self._still_down_after_help(event, reaction):
+            return
         if reaction.action == MONITOR:
             return
         if self._state in (MONITORING, FOLLOWING):
@@ -391,6 +395,30 @@ class ReactionMachine:
         self._note("info", f"seen up ({event.label!r}) after the fall")
         if self._noes >= 2 and self._state == WAITING_FOR_ANSWER:
             self._end_dialogue_well()
+
+    def _still_down_after_help(self, event: ActivityEvent, reaction: Reaction) -> bool:
+        """After a call for help, until the person is seen up (an upright decision from frames
+        after the fall), a fall decision is the same incident: not asked again, unless
+        ``still_down_ask_again_after`` s have passed since the call (a long lie). Whether
+        ``event`` is such a repeat."""
+        if self._helped is None:
+            return False
+        called_at, fall_end = self._helped
+        if self.table.is_upright(event.label) and 0 < event.window_start and fall_end <= event.window_start:
+            self._helped = None
+            self._note("info", f"seen up ({event.label!r}) after the fall that help was called for")
+            return False
+        if reaction.action != ASK_FOR_HELP or self._state not in (MONITORING, FOLLOWING):
+            return False
+        since = self._now - called_at
+        if since >= self.table.dialogue.still_down_ask_again_after:
+            self._helped = None
+            self._note("info", f"{event.label!r}: still down {since:.0f} s after the call for "
+                               "help: asking again")
+            return False
+        self._note("info", f"{event.label!r}: not seen up since help was called {since:.0f} s "
+                           "ago: the same incident, not asked again")
+        return True
 
     def _ask(self, reaction: Reaction, event: ActivityEvent):
         """Ask for help: the dialogue of docs/reaction.md. The person must be seen up within
@@ -460,6 +488,7 @@ class ReactionMachine:
     def _call_for_help(self, answer, reason, text=None):
         self._set_state(CALLING_FOR_HELP, reason)
         self._emit(CallForHelp(self._trigger, answer, reason))
+        self._helped = (self._now, self._trigger.window_end if self._trigger is not None else 0.0)
         self._trigger, self._up_deadline = None, None
         if text is None:
             text = self.table.dialogue.yes_text if answer else self.table.dialogue.no_answer_text

@@ -62,6 +62,7 @@ class HelpDialogue:
     get_up_timeout: float = 30.0
     not_up_text: str = "I cannot see you get up. I am calling for help."
     upright_activities: Tuple[str, ...] = UPRIGHT_ACTIVITIES
+    still_down_ask_again_after: float = 120.0
 
 
 @dataclass(frozen=True)
@@ -263,6 +264,9 @@ class ReactionTable:
             get_up_timeout=c.number(d, "get_up_timeout", base.get_up_timeout, "ask_for_help",
                                     strict=True),
             not_up_text=c.text(d, "not_up_text", base.not_up_text, "ask_for_help"),
+            still_down_ask_again_after=c.number(d, "still_down_ask_again_after",
+                                                base.still_down_ask_again_after, "ask_for_help",
+                                                strict=True),
             upright_activities=_upright_activities(c, d, base.upright_activities, known_labels,
                                                    reactions))
 
