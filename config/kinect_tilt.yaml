@@ -13,6 +13,7 @@ front_half_angle_deg: 18.5 # or lost nearer than a lying torso is in view, this 
 close_drop_m: 0.05         # ... or with the torso this far down (close up a fall leaves the view early: seen at 0.12 m in the simulated home)
 search_deg: -15.0          # no one tracked for search_after_s: the tilt of the search (a standing torso in view at any distance, a lying one from 1.4 m; -6: from 1.8 m)
 search_after_s: 2.0        # s; shorter losses (the tracker flapping) do not move the motor
+close_search_s: 16.0       # s: lost sideways nearer than search_deg shows a lying torso (1.4 m), the search first looks down at that distance (simple_navigation_goals' prediction and turn in place take ~16 s)
 hold_s: 5.0                # s the spot where the person was lost is in view on end from one place, no one found (the tilt takes ~1.5 s, NiTE's pick-up ~0.3-1 s), then back to default_deg
 hold_max_s: 30.0           # s after the loss at most (the robot going to look at the spot from elsewhere takes ~10 s)
 hold_place_m: 0.3          # the Kinect moved this far: a new viewpoint, whose hold_s counts afresh

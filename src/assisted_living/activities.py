@@ -13,3 +13,5 @@ RUNNING = "running"
 THESIS_ACTIVITIES = (WALKING, STANDING_STILL, WORKING_ON_COMPUTER, TALKING_ON_THE_PHONE,
                      SITTING_DOWN, JUMPING, FALLING_DOWN, RUNNING)
 RISK_ACTIVITIES = (FALLING_DOWN, RUNNING, JUMPING)
+OTHER = "other"
+"""The class of every other movement (bending, kneeling, lying down, getting up...)."""

@@ -111,7 +111,8 @@ class Decision:
     """One decision: ``label`` with ``posterior`` (C,) over ``class_names``; ``confidence``
     is ``posterior[label]``; ``early`` marks a risk decision before the window's end (its
     ``window_start`` is then the start of the run above the threshold); ``overruled`` is
-    the risk class the posterior favoured without kinematic evidence, if any;
+    the risk class the posterior favoured without kinematic evidence, if any, or the
+    activity it gave a body lying on the floor (decided "other": StreamingRecognizer);
     ``found_on_floor`` marks a fall decided by the body alone, the person lying on the
     floor for ``long_lie_s`` (KinematicRiskCheck), whatever the posterior."""
 

@@ -24,7 +24,9 @@ on end from one place with no one found, or ``hold_max_s`` after the loss. It al
 person is seen up for ``up_s`` or lost getting up. No one tracked for ``search_after_s``
 (not a flap of the tracker), it tilts to ``search_deg`` for the search: -15 degrees shows a
 standing torso at any distance and a lying one from 1.4 m (at -6: from 1.8 m), and it
-looks level again once someone is found up. The tilt motor is slow and not made for
+looks level again once someone is found up; a person who left the view sideways too close
+for that to show them lying is first looked for at the angle that would, for
+``close_search_s`` (the search's turn in place). The tilt motor is slow and not made for
 constant use (Kinect for Windows SDK: at most one change a second, and 20 s of rest after
 15 changes), so the policy only moves on those events, when the spot's angle changed by
 ``follow_step_deg``, and never twice within ``min_interval_s``.
@@ -111,6 +113,7 @@ class TiltParams:
     close_drop_m: float = 0.05
     search_deg: float = -15.0
     search_after_s: float = 2.0
+    close_search_s: float = 16.0
     hold_s: float = 5.0
     hold_max_s: float = 30.0
     hold_place_m: float = 0.3
@@ -123,7 +126,7 @@ class TiltParams:
         for name in ("descent_drop_m", "descent_within_s", "low_torso_m", "hold_s", "up_s",
                      "min_interval_s", "settle_s", "vertical_fov_deg", "horizontal_fov_deg",
                      "max_range_m", "hold_max_s", "hold_place_m", "follow_step_deg", "front_half_angle_deg", "close_drop_m",
-                     "search_after_s"):
+                     "search_after_s", "close_search_s"):
             check_number(name, getattr(self, name), 0, strict=True)
         if self.hold_max_s < self.hold_s:
             raise ValueError(f"hold_max_s ({self.hold_max_s}) must be at least hold_s ({self.hold_s})")
@@ -173,6 +176,7 @@ class TiltPolicy:
         self._viewed_from: Optional[Tuple[float, float]] = None
         self._missing_since: Optional[float] = None   # no one tracked since
         self._searching = False
+        self._close_search_deg: Optional[float] = None   # lost close by: the search looks down first
         self.spot: Optional[Tuple[float, float]] = None
         self._target = self.params.default_deg
         self._commanded: Optional[float] = None
@@ -194,6 +198,7 @@ class TiltPolicy:
         while self._torso and self._torso[0][0] < t - p.descent_within_s:
             self._torso.popleft()
         self._lost_at = self._spot_in_view_since = self._missing_since = None
+        self._close_search_deg = None
         distance = camera.distance_to(x, y)
         if self._searching and z >= p.low_torso_m:
             self._back(f"found up ({z:.2f} m) at {distance:.2f} m")
@@ -231,6 +236,11 @@ class TiltPolicy:
             # close by, coming down or in front: had they fallen, they would lie below the view
             how = f"{drop:.2f} m down" if drop >= p.close_drop_m else "in front"
             self._down(t, (x, y), camera, f"lost close by ({distance:.2f} m), {how}")
+        elif not self.looking_down and distance < nearest_visible(
+                camera.height, p.search_deg, p.vertical_fov_deg, LYING_TORSO_M):
+            # walked out sideways close by: had they fallen there, even the search tilt would
+            # not show them lying, so the search looks down first
+            self._close_search_deg = look_down_angle(camera.height, distance, p.min_deg)
         if self.looking_down:
             self._lost_at = t
         self._torso.clear()
@@ -289,11 +299,16 @@ class TiltPolicy:
         before = self.reason
         if self.looking_down and self._lost_at is not None:
             self._look_for_the_lost(now, camera)
-        if (not self.looking_down and not self._searching and self._missing_since is not None
-              and now - self._missing_since >= p.search_after_s):
-            self._searching, self._target = True, p.search_deg
-            why = f"searching: no one tracked for {now - self._missing_since:.1f} s"
-            self.reason = f"{self.reason}; {why}" if self.reason != before else why   # gave up now
+        missing = None if self._missing_since is None else now - self._missing_since
+        if not self.looking_down and missing is not None and missing >= p.search_after_s:
+            close = (self._close_search_deg is not None
+                     and missing < p.search_after_s + p.close_search_s)
+            angle = self._close_search_deg if close else p.search_deg
+            if not self._searching or self._target != angle:
+                self._searching, self._target = True, angle
+                why = (f"searching close by first (lost sideways, too close for {p.search_deg:.0f} deg)"
+                       if close else f"searching: no one tracked for {missing:.1f} s")
+                self.reason = f"{self.reason}; {why}" if self.reason != before else why  # gave up now
         if self._commanded is not None and abs(self._target - self._commanded) < 0.5:
             unreached = self._motor is not None and abs(self._motor - self._target) > 1.0
             if not (unreached and now - self._commanded_at >= p.settle_s):

@@ -20,6 +20,7 @@ model made with another feature version, another feature layout, or (when the ca
 says which it needs) another joint model is refused with a :class:`ModelError`; so is a
 missing, incomplete or corrupt directory.
 """
+import dataclasses
 import datetime
 import hashlib
 import json
@@ -30,7 +31,7 @@ from typing import Dict, List, Mapping, Optional, Sequence as SequenceType
 
 import numpy as np
 
-from .activities import FALLING_DOWN, RISK_ACTIVITIES
+from .activities import FALLING_DOWN, OTHER, RISK_ACTIVITIES
 from .dbmm import THESIS_BASE, DBMMEnsemble
 from .decision import Decision, DecisionSettings, WindowDecider
 from .features import FEATURE_VERSION, FeatureExtractor, StreamingFeatureExtractor
@@ -442,9 +443,25 @@ class StreamingRecognizer:
         self.last_events = self.decider.update(stamp, posterior, supported)
         self._last_stamp = stamp
         self.posterior = self.decider.evidence_posterior(posterior, supported)
-        if self.risk_check is not None and FALLING_DOWN in self.model.risk_classes:
-            self._found_on_floor(stamp)
+        if self.risk_check is not None:
+            self.last_events = [self._not_up_while_on_the_floor(e) for e in self.last_events]
+            if FALLING_DOWN in self.model.risk_classes:
+                self._found_on_floor(stamp)
         return self.posterior
+
+    def _not_up_while_on_the_floor(self, event):
+        """A decision of an activity done up (not a risk class, not "other") over a window
+        that the person lay on the floor for, all of it (KinematicRiskCheck.on_floor_since):
+        the body says otherwise, so it is decided "other", and ``overruled`` names the label
+        the posterior gave. (In the hour soak a person lying after a fall was decided
+        "talking on the phone", which the reaction took for the person seen up.)"""
+        since = self.risk_check.on_floor_since
+        if (not isinstance(event, Decision) or since is None or since > event.window_start
+                or event.label in self.model.risk_classes or event.label == OTHER
+                or OTHER not in self.classes):
+            return event
+        return dataclasses.replace(event, label=OTHER, overruled=event.label,
+                                   confidence=float(event.posterior[list(self.classes).index(OTHER)]))
 
     def _found_on_floor(self, stamp: float) -> None:
         """Appends to ``last_events`` the fall decided by a long lie on the floor, if due."""

@@ -19,14 +19,13 @@ from typing import Dict, List, Mapping, Optional, Sequence as SequenceType, Tupl
 import numpy as np
 
 from . import datasets
-from .activities import THESIS_ACTIVITIES
+from .activities import OTHER, THESIS_ACTIVITIES
 from .augment import Augmentation, augmented_copies
 from .preprocessing import to_rate
 from .sequence_io import Sequence
 
 UNMAPPED = "(unmapped)"
 """The label of frames a recipe does not train on."""
-OTHER = "other"
 TRAINING_MAX_GAP_S = 1.0
 """The longest gap between two frames that resampling the training data interpolates across, s
 (the shipped model was trained so; the decision rule's ``max_gap_s`` is classifica's)."""

@@ -1,4 +1,5 @@
 """A fall decided by the body alone: the person found lying on the floor (the fall unseen)."""
+import dataclasses
 import numpy as np
 import pytest
 
@@ -88,3 +89,29 @@ def test_a_fall_lost_mid_way_then_found_lying_is_not_decided_again_by_the_lie(re
         monkeypatch.setattr(recognizer.decider, "update", update)
         falls.append([d.found_on_floor for d in decided if d.label == FALLING_DOWN])
     assert falls == [[False]] * 3, falls        # the fall's own decision, and none after it
+
+
+def test_an_activity_done_up_is_not_decided_of_a_body_lying_on_the_floor(recognizer, monkeypatch):
+    """The hour soak: a person lying after a fall was decided "talking on the phone", which
+    the reaction took for the person seen up. The posterior is made to say "talking on the
+    phone" of every window: once the whole window lies on the floor it is decided "other",
+    the posterior's label in ``overruled``; without a sensor pose nothing is overruled."""
+    seq, pose = _fall(lie_s=15.0)
+    phone = list(recognizer.classes).index("talking on the phone")
+    update = recognizer.decider.update
+
+    def says_phone(stamp, posterior, supported):
+        events = update(stamp, posterior, supported)
+        return [dataclasses.replace(e, label="talking on the phone",
+                                    confidence=float(e.posterior[phone]))
+                if isinstance(e, Decision) and not e.early else e for e in events]
+    monkeypatch.setattr(recognizer.decider, "update", says_phone)
+    lying_from = seq.times[0] + 4.5           # 3 s standing, then the fall's 1.5 s at most
+    decided = [d for _t, d in _decisions(recognizer, seq, 0, pose) if not d.early]
+    on_floor = [d for d in decided if d.window_start >= lying_from]
+    assert len(on_floor) >= 2, decided
+    assert all(d.label == "other" and d.overruled == "talking on the phone" for d in on_floor)
+    assert decided[0].label == "talking on the phone"     # the window of the standing person
+    assert decided[0].overruled is None
+    unposed = [d for _t, d in _decisions(recognizer, seq, 0, None) if not d.early]
+    assert unposed and all(d.label == "talking on the phone" for d in unposed)

@@ -46,6 +46,30 @@ def test_a_search_longer_than_search_after_s_tilts_to_search_deg_and_a_find_ends
         look_down_angle(HEIGHT, 1.5, -27.0))
 
 
+def test_lost_sideways_close_by_the_search_looks_down_first_then_at_the_search_tilt():
+    """The hour soak's missed fall: the person left the view sideways 1.23 m away, not yet
+    coming down, and lay unseen while the robot turned in place at -15 degrees (a lying
+    torso shows there from 1.4 m)."""
+    policy = TiltPolicy()
+    policy.wanted(0.0, AT_ORIGIN)
+    for k in range(60):                                    # 1.2 m away, 30 deg to the side
+        policy.on_torso(k / 30, (1.04, 0.6, 1.05), AT_ORIGIN)
+    policy.on_lost(2.0, AT_ORIGIN)
+    assert not policy.looking_down and policy.wanted(3.9, AT_ORIGIN) is None
+    first = policy.wanted(4.0, AT_ORIGIN)
+    assert first == look_down_angle(HEIGHT, 1.2, -27.0) == -27.0 and "close by" in policy.reason
+    assert policy.wanted(19.9, AT_ORIGIN) is None          # the search's turn in place
+    assert policy.wanted(20.0, AT_ORIGIN) == -15.0         # then the search tilt
+    _standing(policy, 25.0, 0.1, distance=2.5)
+    assert policy.wanted(25.1, AT_ORIGIN) == -6.0
+    far = TiltPolicy()                                     # farther: the search tilt at once
+    far.wanted(0.0, AT_ORIGIN)
+    for k in range(60):
+        far.on_torso(k / 30, (1.6, 1.0, 1.05), AT_ORIGIN)
+    far.on_lost(2.0, AT_ORIGIN)
+    assert far.wanted(4.0, AT_ORIGIN) == -15.0
+
+
 def test_a_look_down_that_finds_no_one_gives_way_to_the_search_tilt():
     policy = TiltPolicy(TiltParams(hold_s=2.0))
     policy.wanted(0.0, AT_ORIGIN)

@@ -44,7 +44,7 @@ CONFOUNDER_ACTIVITIES = (BENDING, SQUATTING, SITTING_DOWN_FAST, LYING_DOWN, KNEE
 TRANSITION_ACTIVITIES = (STANDING_UP, GETTING_UP)
 SYNTHETIC_ACTIVITIES = thesis.THESIS_ACTIVITIES + CONFOUNDER_ACTIVITIES + TRANSITION_ACTIVITIES
 
-OTHER = "other"
+OTHER = thesis.OTHER
 # How the default model should see every synthetic label: the 8 thesis classes, plus one
 # "other" class for everything that is none of them; a fast sit is still sitting down.
 DEFAULT_MODEL_LABELS: Dict[str, str] = {
