@@ -39,6 +39,11 @@ single-frame tracker glitches):
   frame of that second the torso is back within half of ``jump_rise_m`` of that median
   (a person who stood up stays up; on a seated person a tracker may infer the hidden feet
   tens of cm off, and they then rise with the body). Not supported while a foot is not tracked.
+  Frames taken while the sensor tilts, and for ``tilt_settle_s`` after (its up axis in the
+  fixed frame turned more than ``tilt_change_deg`` since the frame before), are left out of
+  the baseline, the rise and the landing: the skeleton and the sensor's pose reach the node
+  by different paths, and while the Kinect's motor moves a frame is placed with a tilt off
+  by a degree or two, which lifts or lowers the whole body 4-8 cm at 3 m (docs/features.md).
 - **running**: over some ``speed_span_s`` within the last ``run_within_s`` the torso moved
   horizontally at ``run_speed_mps`` or more (faster than the people this robot serves
   walk: 0.6-1.0 m/s at home; running indoors, with turns, is 1.3-2.5 m/s).
@@ -90,6 +95,7 @@ class KinematicRiskCheck:
                  floor_torso_max_m: float = 0.4, long_lie_s: float = 5.0,
                  jump_rise_m: float = 0.08, jump_feet_rise_m: float = 0.04,
                  jump_within_s: float = 1.0, baseline_s: float = 3.0,
+                 tilt_change_deg: float = 0.1, tilt_settle_s: float = 0.5,
                  run_speed_mps: float = 1.0, run_within_s: float = 2.0, speed_span_s: float = 0.5):
         self.joint_model = joint_model
         self.risk_classes = tuple(risk_classes)
@@ -105,13 +111,15 @@ class KinematicRiskCheck:
         self.jump_feet_rise_m = jump_feet_rise_m
         self.jump_within_s = jump_within_s
         self.baseline_s = baseline_s
+        self.tilt_change_deg = tilt_change_deg
+        self.tilt_settle_s = tilt_settle_s
         self.run_speed_mps = run_speed_mps
         self.run_within_s = run_within_s
         self.speed_span_s = speed_span_s
         for name in ("fall_drop_m", "fall_within_s", "lost_drop_m", "lost_speed_mps",
                      "lying_height_m", "lying_min_joints", "floor_torso_max_m", "long_lie_s",
                      "jump_rise_m", "jump_feet_rise_m", "jump_within_s", "baseline_s",
-                     "run_speed_mps", "run_within_s", "speed_span_s"):
+                     "tilt_change_deg", "tilt_settle_s", "run_speed_mps", "run_within_s", "speed_span_s"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or \
                     not np.isfinite(value) or value <= 0:
@@ -127,14 +135,16 @@ class KinematicRiskCheck:
         self._in_fixed_frame = False
         self._raw = deque(maxlen=3)
         self._raw_feet = [deque(maxlen=3), deque(maxlen=3)]
-        # rows (stamp, torso x, y, z, left foot z, right foot z), filtered; live rows are
-        # self._rows[self._start:self._end], the last keep_s seconds
-        self._rows = np.empty((256, 6))
+        # rows (stamp, torso x, y, z, left foot z, right foot z, sensor settled 1/0), filtered;
+        # live rows are self._rows[self._start:self._end], the last keep_s seconds
+        self._rows = np.empty((256, 7))
         self._start = self._end = 0
         self._fall_from: Optional[float] = None
         self._lying = False
         self.on_floor_since: Optional[float] = None   # lying on the floor from (s)
         self._on_floor_last: Optional[float] = None
+        self._up_axis: Optional[np.ndarray] = None   # the sensor's z axis in the fixed frame
+        self._tilted_at: Optional[float] = None      # the last frame it turned (s)
         self._last: frozenset = frozenset(r for r in self.risk_classes
                                           if r not in self.SIGNATURES)
 
@@ -152,7 +162,9 @@ class KinematicRiskCheck:
             self._in_fixed_frame = sensor_pose is not None
         if sensor_pose is not None:
             rotation, translation = sensor_pose
-            positions = positions @ np.asarray(rotation, dtype=float).T + np.asarray(translation, dtype=float)
+            rotation = np.asarray(rotation, dtype=float)
+            positions = positions @ rotation.T + np.asarray(translation, dtype=float)
+            self._track_tilt(float(stamp), rotation[:, 2])
         torso = positions[self._torso]
         if valid[self._torso] and np.isfinite(torso).all():
             self._raw.append(torso.tolist())
@@ -165,7 +177,7 @@ class KinematicRiskCheck:
                 else:
                     raw.clear()
                     feet.append(np.nan)
-            self._append((float(stamp), *filtered, *feet))
+            self._append((float(stamp), *filtered, *feet, float(self._sensor_settled(float(stamp)))))
             body = positions[self._body]
             body_z = body[valid[self._body] & np.isfinite(body).all(axis=1), 2]
             if len(body_z) >= self.lying_min_joints:   # one joint off at each end is a tracker's
@@ -177,6 +189,17 @@ class KinematicRiskCheck:
                               and filtered[2] <= self.floor_torso_max_m)
             self._last = self._evaluate(float(stamp))
         return self._last  # an invalid torso keeps the previous frame's evidence
+
+    def _track_tilt(self, stamp: float, up_axis: np.ndarray) -> None:
+        if self._up_axis is not None and np.isfinite(up_axis).all():
+            turned = 2.0 * np.arcsin(min(1.0, float(np.linalg.norm(up_axis - self._up_axis)) / 2.0))
+            if np.degrees(turned) > self.tilt_change_deg:
+                self._tilted_at = stamp
+        self._up_axis = up_axis.copy()
+
+    def _sensor_settled(self, stamp: float) -> bool:
+        """Whether the sensor's tilt has been still for ``tilt_settle_s`` at ``stamp``."""
+        return self._tilted_at is None or stamp - self._tilted_at >= self.tilt_settle_s
 
     def _track_floor(self, stamp: float, on_floor: bool) -> None:
         if on_floor:
@@ -204,7 +227,7 @@ class KinematicRiskCheck:
         if self._end == len(self._rows):  # full: move the live rows to the front (or grow)
             live = self._rows[self._start:self._end].copy()
             if len(live) > len(self._rows) // 2:
-                self._rows = np.empty((2 * len(self._rows), 6))
+                self._rows = np.empty((2 * len(self._rows), self._rows.shape[1]))
             self._rows[:len(live)] = live
             self._start, self._end = 0, len(live)
         self._rows[self._end] = row
@@ -254,22 +277,25 @@ class KinematicRiskCheck:
             self._fall_from = None  # back up
         if self._fall_from is not None or self._lying:
             supported.add(activities.FALLING_DOWN)
-        # jumping: torso and both feet above their recent baselines on one frame
-        if activities.JUMPING in self.risk_classes:
+        # jumping: torso and both feet above their recent baselines on one frame, all of
+        # them frames with the sensor's tilt settled
+        settled = h[:, 6] > 0.5
+        if activities.JUMPING in self.risk_classes and settled[since(self.jump_within_s):].any():
             base, last = since(self.baseline_s), since(self.jump_within_s)
-            baseline = _median(z[base:])
-            torso_up = z[last:] - baseline >= self.jump_rise_m
+            baseline = _median(z[base:][settled[base:]])
+            torso_up = (z[last:] - baseline >= self.jump_rise_m) & settled[last:]
             if torso_up.any():
-                feet = h[:, 4:6]
+                feet = h[base:, 4:6][settled[base:]]
                 with np.errstate(invalid="ignore"):
-                    feet_base = np.nanmedian(feet[base:], axis=0) \
-                        if np.isfinite(feet[base:]).any(axis=0).all() else np.full(2, np.nan)
-                    feet_up = (feet[last:] - feet_base >= self.jump_feet_rise_m).all(axis=1)
+                    feet_base = np.nanmedian(feet, axis=0) \
+                        if np.isfinite(feet).any(axis=0).all() else np.full(2, np.nan)
+                    feet_up = (h[last:, 4:6] - feet_base >= self.jump_feet_rise_m).all(axis=1)
                 up = np.flatnonzero(torso_up & feet_up)
                 # ... and the landing: the torso back within half the rise of the baseline
                 # after it (standing up from a chair raises the body, and inferred feet with
                 # it, but it stays up)
-                if len(up) and (z[last:][up[0]:] - baseline < self.jump_rise_m / 2).any():
+                landed = (z[last:] - baseline < self.jump_rise_m / 2) & settled[last:]
+                if len(up) and landed[up[0]:].any():
                     supported.add(activities.JUMPING)
         # running: horizontal torso speed over speed_span_s
         if activities.RUNNING in self.risk_classes:

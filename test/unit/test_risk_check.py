@@ -294,3 +294,60 @@ def test_a_short_break_does_not_end_a_lie_on_the_floor_a_long_one_does():
         for _ in range(frames_up):
             check.push(sitting_up, valid, next(stamps), pose)
         assert check.on_floor_since == lying_since     # 0.3 s bridged; 1 s ends the lie
+
+
+def _pitch(degrees):
+    """sensor -> fixed frame rotation of a sensor pitched ``degrees`` up (REP 103: about y)."""
+    a = np.radians(degrees)
+    return np.array([[np.cos(a), 0.0, -np.sin(a)], [0.0, 1.0, 0.0], [np.sin(a), 0.0, np.cos(a)]])
+
+
+def _tilting_sensor(check, torso_world, angle_at, pose_angle_at, height=1.1):
+    """Push a person (torso positions in the fixed frame) seen by a sensor at ``height``
+    whose pitch is ``angle_at(t)`` when the frame is taken, placed with the pose of
+    ``pose_angle_at(t)`` (the tf the node has when the frame arrives)."""
+    mount = np.array([0.0, 0.0, height])
+    out = []
+    for pos, valid, t in frames(torso_world):
+        seen = (pos - mount) @ _pitch(angle_at(t))          # fixed -> sensor: R^T (p - t)
+        out.append(check.push(seen, valid, t, sensor_pose=(_pitch(pose_angle_at(t)), mount)))
+    return out
+
+
+def _tilt_back(t, start=3.0, speed=15.0, low=-14.0, high=-6.0):
+    """The Kinect's motor tilting back up from ``low`` at ``speed`` deg/s from ``start``."""
+    return float(np.clip(low + speed * (t - start), low, high)) if t >= start else low
+
+
+def test_a_tilting_sensor_placing_frames_with_a_late_pose_does_not_make_a_standing_person_jump():
+    """Measured in the simulated home: while the motor tilts back up, frames are placed with a
+    pose 0.1 s newer than the one they were taken at, so the whole body, feet included, rises
+    4-8 cm in odom, then drops back when the motor stops: a rise and a landing."""
+    still = standing(6.0, z=0.9, x=3.5)
+    late = lambda t: _tilt_back(t + 0.1)  # noqa: E731
+    gated = _tilting_sensor(KinematicRiskCheck(OPENNI15), still, _tilt_back, late)
+    assert not any(JUMPING in s for s in gated)
+    # the same frames with the gate shortened to nothing: the jump the gate is there for
+    ungated = _tilting_sensor(KinematicRiskCheck(OPENNI15, tilt_settle_s=1e-6, tilt_change_deg=50.0),
+                              still, _tilt_back, late)
+    assert any(JUMPING in s for s in ungated)
+
+
+def test_a_jump_after_the_tilt_settles_is_still_seen():
+    base = standing(4.5, z=0.9, x=3.0)
+    t = np.arange(int(0.4 * RATE)) / RATE
+    hop = np.column_stack([np.full(len(t), 3.0), np.zeros(len(t)), 0.9 + 4.9 * t * (0.4 - t)])
+    landed = standing(0.5, z=0.9, x=3.0, seed=1)
+    support = _tilting_sensor(KinematicRiskCheck(OPENNI15), np.vstack([base, hop, landed]),
+                              _tilt_back, _tilt_back)    # the motor stops at 3.53 s; the hop at 4.5 s
+    assert any(JUMPING in s for s in support[len(base):])
+    assert not any(JUMPING in s for s in support[:len(base)])
+
+
+def test_a_level_sensor_turning_in_place_is_not_tilting():
+    check = KinematicRiskCheck(OPENNI15)
+    for pos, valid, t in frames(standing(2.0, z=0.9, x=3.0)):
+        yaw = 0.8 * t
+        rot = np.array([[np.cos(yaw), -np.sin(yaw), 0.0], [np.sin(yaw), np.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
+        check.push(pos @ rot, valid, t, sensor_pose=(rot, np.zeros(3)))
+    assert check._sensor_settled(2.0)
