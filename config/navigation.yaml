@@ -13,7 +13,7 @@ map_clearance: 0.3            # m from occupied and unknown cells
 map_free_threshold: 20        # occupancy 0..100 at or below which a cell is free
 move_base_action: move_base
 search:                       # once the person is lost (tracking_state LOST), in this order:
-  order: [spot, predicted, look_around, explore]   # look at where they went down from elsewhere, face the follower's 1 s prediction, turn around, explore
+  order: [spot, back_off, predicted, look_around, explore]   # look at where they went down from elsewhere, back off from a person lost too close, face the follower's 1 s prediction, turn around, explore
   start_after: 0.5            # s lost before the search starts (a tracker flap is not a loss)
   turn_timeout: 2.0           # s each search turn has (turning, then NiTE's pick-up) before the next one
   look_around_turns: 7        # look_around: this many turns in place, 51 deg each (< the Kinect's 57 deg: no blind sector)
@@ -25,3 +25,6 @@ search:                       # once the person is lost (tracking_state LOST), i
   spot_apart_deg: 60.0        # ... each this far round the spot from where it was already looked at from (furniture hides a person on the floor from some sides)
   spot_look_s: 3.0            # s each viewpoint is looked from once reached (the tilt follows the distance, NiTE picks up)
   spot_timeout: 20.0          # s at most per viewpoint, from its goal
+  back_off_within_m: 1.2      # back_off: the person lost (the follower's prediction) nearer than this to the robot (the Kinect sees no depth nearer than 0.8 m; at 1.2 m its view cuts off a standing person's head and feet) ...
+  back_off_min_m: 2.0         # ... go to a place this far from there at least (the whole of a standing person in view from 2 m) ...
+  back_off_max_m: 2.8         # ... and at most, facing it, and look from it as from a spot's viewpoint (spot_look_s, spot_timeout)

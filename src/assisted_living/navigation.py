@@ -17,7 +17,7 @@ Frames follow REP 105: goals are in a world-fixed frame (``map`` when a map exis
 """
 import math
 from collections import deque
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from typing import Optional, Sequence as SequenceType, Tuple
 
 import numpy as np
@@ -221,7 +221,7 @@ class RandomGoalGenerator:
                            f"({robot.x:.2f}, {robot.y:.2f}) after {self.max_attempts} draws")
 
 
-SEARCH_STEPS = ("spot", "predicted", "look_around", "explore")
+SEARCH_STEPS = ("spot", "back_off", "predicted", "look_around", "explore")
 SPOT_CLEAR_M = 0.5
 """m round the spot where a person lies that the robot's straight way to a viewpoint keeps
 clear of (not over the person)."""
@@ -247,6 +247,12 @@ class SearchPlan:
       side only; a person lying too close to be seen is looked at from farther back), each
       looked from for ``spot_look_s`` s once reached (or ``spot_timeout`` s after the goal).
       Skipped without a spot;
+    * ``back_off``: when the person was lost nearer than ``back_off_within_m`` to the robot
+      (the follower's prediction at the loss; the Kinect sees no depth nearer than 0.8 m,
+      and at 1.2 m its view cuts off a standing person's head and feet), go to a place
+      ``back_off_min_m`` to ``back_off_max_m`` from there, facing it (:func:`spot_viewpoint`
+      with those distances), and look from it as from a spot's viewpoint. Skipped when the
+      person was farther, or with no fresh prediction;
     * ``predicted``: turn in place to face where the follower's Kalman filter predicted the
       person (``follower/predicted_person``, one second ahead, thesis section 4.5), if
       that prediction is at most ``prediction_max_age`` s old at the loss (else skipped);
@@ -272,6 +278,9 @@ class SearchPlan:
     spot_apart_deg: float = 60.0
     spot_look_s: float = 3.0
     spot_timeout: float = 20.0
+    back_off_within_m: float = 1.2
+    back_off_min_m: float = 2.0
+    back_off_max_m: float = 2.8
 
     def __post_init__(self):
         order = self.order
@@ -291,6 +300,13 @@ class SearchPlan:
         check_number("search/spot_apart_deg", self.spot_apart_deg, 0, 180)
         check_number("search/spot_look_s", self.spot_look_s, 0, strict=True)
         check_number("search/spot_timeout", self.spot_timeout, 0, strict=True)
+        check_number("search/back_off_within_m", self.back_off_within_m, 0, strict=True)
+        check_number("search/back_off_min_m", self.back_off_min_m, self.back_off_within_m, strict=True)
+        check_number("search/back_off_max_m", self.back_off_max_m, self.back_off_min_m, strict=True)
+
+    def backing_off(self) -> "SearchPlan":
+        """This plan with the back-off's distances as a viewpoint's (for spot_viewpoint)."""
+        return replace(self, spot_min_m=self.back_off_min_m, spot_max_m=self.back_off_max_m)
 
     @classmethod
     def from_dict(cls, values) -> "SearchPlan":
@@ -311,9 +327,10 @@ class ExplorationScheduler:
     ``person_tracked`` (a person is tracked, or the follower is stepping aside: goals are
     cancelled and none is sent), and once the person is lost the steps of ``search``
     (:class:`SearchPlan`): ``searching`` (waiting ``start_after``), ``viewing_spot``,
-    ``looking_at_prediction``, ``looking_around``, then ``exploring`` again.
+    ``backing_off``, ``looking_at_prediction``, ``looking_around``, then ``exploring`` again.
 
     ``step(t)`` returns ``"send"`` (a random goal), ``"view"`` (go to look at the spot),
+    ``"back_off"`` (go to look at where the person was lost close by from farther),
     ``"face"`` (turn to :attr:`target`), ``"look"`` (turn by a full turn's share),
     ``"cancel"`` or ``None``; call ``goal_sent(t)`` after sending and ``goal_finished(t)``
     when move_base is done with it. ``on_prediction`` gives the person's predicted
@@ -326,7 +343,8 @@ class ExplorationScheduler:
     LOOKING_AT_PREDICTION = "looking_at_prediction"
     LOOKING_AROUND = "looking_around"
     VIEWING_SPOT = "viewing_spot"
-    _STEP_STATES = {"spot": VIEWING_SPOT, "predicted": LOOKING_AT_PREDICTION,
+    BACKING_OFF = "backing_off"
+    _STEP_STATES = {"spot": VIEWING_SPOT, "back_off": BACKING_OFF, "predicted": LOOKING_AT_PREDICTION,
                     "look_around": LOOKING_AROUND, "explore": EXPLORING}
 
     def __init__(self, goal_period: float = 5.0, search: SearchPlan = SearchPlan(),
@@ -424,8 +442,9 @@ class ExplorationScheduler:
         """move_base is done with the last goal (reached, aborted or preempted)."""
         self._goal_done_at = t
 
-    def on_person(self, t: float, present: bool) -> None:
-        """A person is tracked (or the follower steps aside) / no longer is."""
+    def on_person(self, t: float, present: bool, robot: Optional[Pose2D] = None) -> None:
+        """A person is tracked (or the follower steps aside) / no longer is; ``robot``: its
+        pose then (goal frame), None when unknown (no back-off)."""
         if present:
             if self.state != self.PERSON_TRACKED:
                 self._cancel_pending = True
@@ -438,7 +457,10 @@ class ExplorationScheduler:
             fresh = (self._prediction is not None
                      and t - self._prediction[0] <= self.search.prediction_max_age)
             self.target = self._prediction[1:] if fresh else None
-            self._steps = [s for s in self.search.order if s != "predicted" or fresh]
+            close = fresh and robot is not None and \
+                robot.distance_to(*self.target) < self.search.back_off_within_m
+            self._steps = [s for s in self.search.order if (s != "predicted" or fresh)
+                           and (s != "back_off" or close)]
             self._last_goal_time = None
             self._look_side = None
             self._viewpoints, self._search_spot = [], None
@@ -451,7 +473,7 @@ class ExplorationScheduler:
             self._search_spot = self._spot     # kept to the step's end, whatever kinect_tilt does
         self.state = self._STEP_STATES.get(step, self.SEARCHING)
         self._turns_left = {"predicted": 1, "look_around": self.search.look_around_turns,
-                            "spot": self.search.spot_views}.get(step, 0)
+                            "spot": self.search.spot_views, "back_off": 1}.get(step, 0)
         self._last_goal_time = None
         if step is None:
             self._lost_since = math.inf        # the plan is over: stay still
@@ -477,13 +499,13 @@ class ExplorationScheduler:
                     self._looking_down and t - self._lost_since < self.search.looking_down_max):
                 return None
             self._next_step()
-        if self.state == self.VIEWING_SPOT:
+        if self.state in (self.VIEWING_SPOT, self.BACKING_OFF):
             if self._last_goal_time is not None and not self._viewed(t):
                 return None
             if self._turns_left == 0:
                 self._next_step()
                 return self.step(t)
-            return "view"
+            return "view" if self.state == self.VIEWING_SPOT else "back_off"
         if self.state in (self.LOOKING_AT_PREDICTION, self.LOOKING_AROUND):
             if self._last_goal_time is not None and t - self._last_goal_time < self.search.turn_timeout:
                 return None
@@ -505,7 +527,8 @@ class ExplorationScheduler:
     def goal(self, action: str, robot: Optional[Pose2D], generator: "RandomGoalGenerator",
              target: Optional[Tuple[float, float]] = None) -> Pose2D:
         """The goal of a ``step`` action: ``view`` goes to :func:`spot_viewpoint` (or, with
-        none, faces the spot), ``face`` turns to ``target`` (the prediction, when known),
+        none, faces the spot), ``back_off`` goes to :func:`spot_viewpoint` of ``target`` at
+        the back-off's distances (or, with none, faces it), ``face`` turns to ``target`` (the prediction, when known),
         ``look`` (or ``face`` without a target) turns by a full turn's share towards
         :meth:`look_side`, ``send`` (or a turn with the robot's pose unknown) is a random
         goal. Raises RuntimeError when no random goal far enough from the robot is found."""
@@ -520,6 +543,9 @@ class ExplorationScheduler:
                 return face_goal(robot, *spot)
             self._viewpoints.append((view.x, view.y))
             return view
+        if action == "back_off" and robot is not None and target is not None:
+            view = spot_viewpoint(target, robot, generator, self.search.backing_off())
+            return view if view is not None else face_goal(robot, *target)
         if action == "face" and robot is not None and target is not None:
             return face_goal(robot, *target)
         if action in ("face", "look") and robot is not None:
@@ -534,8 +560,8 @@ def spot_viewpoint(spot, robot: Pose2D, generator: "RandomGoalGenerator", plan: 
     ``plan.spot_max_m`` from the spot, at least ``plan.spot_apart_deg`` round the spot from
     each of ``viewpoints`` (where it was looked at from already), whose line of sight to the
     spot is clear on the map (but for its last ``SIGHT_SLACK_M``) and whose straight way from
-    the robot keeps ``SPOT_CLEAR_M`` from the spot (not over the person). None if no place
-    qualifies."""
+    the robot keeps ``SPOT_CLEAR_M`` from the spot (not over the person; a robot nearer than
+    that already may still move away). None if no place qualifies."""
     sx, sy = spot
     places = generator.places()
     offset = places - np.array([sx, sy])
@@ -551,7 +577,7 @@ def spot_viewpoint(spot, robot: Pose2D, generator: "RandomGoalGenerator", plan: 
     along = np.clip(((sx - robot.x) * travel[:, 0] + (sy - robot.y) * travel[:, 1])
                     / np.maximum(length, 1e-9) ** 2, 0.0, 1.0)
     near = np.hypot(robot.x + along * travel[:, 0] - sx, robot.y + along * travel[:, 1] - sy)
-    ok &= near >= SPOT_CLEAR_M
+    ok &= near >= min(SPOT_CLEAR_M, math.hypot(robot.x - sx, robot.y - sy) - 1e-6)
     sight = generator.free_cells
     for k in np.flatnonzero(ok)[np.argsort(length[ok], kind="stable")]:
         x, y = (float(v) for v in places[k])

@@ -289,7 +289,7 @@ def test_shipped_config_loads_and_node_config_is_checked():
     cfg = NavigationGoalsConfig.from_params(shipped)
     assert cfg.goal_period == 5.0 and cfg.goal_frame == "map"
     assert cfg.scheduler().first_goal_after == NavigationGoalsConfig.first_goal_after == 0.0
-    assert cfg.search_plan().order[:2] == ("spot", "predicted")   # where they went down, then the Kalman prediction
+    assert cfg.search_plan().order[:3] == ("spot", "back_off", "predicted")   # where they went down, back from too close, then the Kalman prediction
     assert cfg.search_plan() == SearchPlan()           # the YAML states the library defaults
     assert isinstance(cfg.generator().sample(), Pose2D)
     for bad, match in ((dict(goal_period=0.0), "goal_period"), (dict(bounds=None), "bounds"),
@@ -385,10 +385,10 @@ def _search_with_goals(s, t0, t1, robot, generator, done_after=2.0, dt=0.1):
             s.goal_finished(t)
             pending = None
         action = s.step(t)
-        if action in ("send", "look", "face", "view"):
+        if action in ("send", "look", "face", "view", "back_off"):
             s.goal_sent(t)
             goal = s.goal(action, robot, generator, s.target)
-            if action == "view":
+            if action in ("view", "back_off"):
                 pending = t + done_after
             out.append((t, action, s.state, goal))
     return out
@@ -449,3 +449,42 @@ def test_the_spot_step_keeps_its_spot_when_the_kinect_looks_back_up():
     s.on_looking_down(False)           # kinect_tilt gave up at the first viewpoint
     later = _search_with_goals(s, 5.1, 12.0, robot, generator)
     assert later and later[0][1] == "view" and later[0][3] != steps[0][3]
+
+
+def test_a_person_lost_too_close_is_looked_at_from_farther_back_first():
+    """Seen in the 5-minute soak: the person walked up to the robot, nearer than the Kinect's
+    0.8 m, and was lost; turning in place where it stood could not find them (30 s lost)."""
+    plan = SearchPlan(start_after=0.5, turn_timeout=2.0, look_around_turns=3, spot_look_s=3.0)
+    s = ExplorationScheduler(goal_period=5.0, search=plan)
+    robot = Pose2D(0.5, 1.5, 0.0)                    # beside the table
+    s.on_person(0.0, True); s.step(0.0)
+    s.on_prediction(-0.2, 1.3, 1.7)                  # 0.82 m in front
+    s.on_person(0.0, False, robot)
+    steps = _search_with_goals(s, 0.1, 12.0, robot, _generator(_room_with_table()))
+    actions = [(t, a, st) for t, a, st, _ in steps]
+    assert actions[:2] == [(0.5, "back_off", s.BACKING_OFF),      # start_after, then back
+                           (5.5, "face", s.LOOKING_AT_PREDICTION)]  # reached at 2.5, looked 3 s
+    goal = steps[0][3]
+    distance = math.hypot(goal.x - 1.3, goal.y - 1.7)
+    assert plan.back_off_min_m - 1e-9 <= distance <= plan.back_off_max_m + 1e-9
+    assert goal.yaw == pytest.approx(math.atan2(1.7 - goal.y, 1.3 - goal.x))
+    assert goal.x < robot.x                           # away from the person, not past them
+
+
+@pytest.mark.parametrize("prediction, robot_known", [((3.0, 0.0), True),     # 2 m away: not too close
+                                                      ((1.8, 0.2), False)])  # robot pose unknown
+def test_no_back_off_for_a_person_lost_farther_away_or_with_the_robot_unknown(prediction, robot_known):
+    s = ExplorationScheduler(goal_period=5.0, search=SearchPlan(start_after=0.5))
+    robot = Pose2D(1.0, 0.0, 0.0)
+    s.on_person(0.0, True); s.step(0.0)
+    s.on_prediction(-0.2, *prediction)
+    s.on_person(0.0, False, robot if robot_known else None)
+    assert _search(s, 0.1, 1.0)[0][1:] == ("face", s.LOOKING_AT_PREDICTION)
+
+
+def test_back_off_parameters_are_checked():
+    for bad, key in ((dict(back_off_within_m=0.0), "back_off_within_m"),
+                     (dict(back_off_within_m=2.0, back_off_min_m=1.5), "back_off_min_m"),
+                     (dict(back_off_max_m=1.9), "back_off_max_m")):
+        with pytest.raises(ValueError, match=key):
+            SearchPlan.from_dict(bad)
