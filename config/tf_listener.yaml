@@ -12,4 +12,4 @@ pinned_user_id: 0                  # follow only this openni_tracker user id (0:
 tick_history: 1.0                  # s of ticks logged per joint frame: a poll later than this loses the oldest
 state_period: 1.0                  # s: tracking_state is also re-sent this often
 publish_markers: true              # skeleton_markers for rviz (only built when subscribed)
-warning_period: 5.0                # s: throttle of the "torso missing" warning
+warning_period: 5.0                # s: each kind of warning (its figures aside) is logged at most once in this time

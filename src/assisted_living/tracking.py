@@ -72,6 +72,28 @@ def is_future(stamp_ns: int, now_ns: int, lost_timeout_ns: int) -> bool:
     return stamp_ns - now_ns > lost_timeout_ns
 
 
+class WarningThrottle:
+    """Logs each kind of warning at most once per ``period_s``: a kind is the warning's text
+    with its figures masked, so that one kind (frames from the future, at every poll) does
+    not hide another (a stall) as a throttle per log call would."""
+
+    _FIGURES = re.compile(r"\d+(\.\d+)?")
+
+    def __init__(self, period_s: float):
+        self.period_s = period_s
+        self._logged_at: Dict[str, float] = {}
+
+    def due(self, warning: str, wall_s: float) -> bool:
+        """Whether ``warning`` is to be logged at monotonic time ``wall_s`` (and, if so,
+        counts as logged then)."""
+        kind = self._FIGURES.sub("#", warning)
+        last = self._logged_at.get(kind)
+        if last is not None and 0.0 <= wall_s - last < self.period_s:
+            return False
+        self._logged_at[kind] = wall_s
+        return True
+
+
 def future_warning(user_id: int, stamp_ns: int, now_ns: int) -> str:
     return (f"user {user_id}'s frames are stamped {(stamp_ns - now_ns) / NS_PER_S:.2f} s after "
             "the clock (the tracker's clock is off, or time went back): dropped")

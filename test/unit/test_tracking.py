@@ -701,3 +701,18 @@ def test_a_clear_asked_at_a_poll_spares_a_tick_that_came_since(monkeypatch):
     # with nothing new since the poll, the clear happens
     received = tf.received
     assert tf.clear(received) and source.latest(SENSOR, "torso_1") is None
+
+
+def test_each_kind_of_warning_is_throttled_on_its_own():
+    """Seen in replay_loop: a stall's warning, 0.1 s after a frames-from-the-future one from
+    the same log call, was throttled away with it."""
+    from assisted_living.tracking import WarningThrottle
+    throttle = WarningThrottle(5.0)
+    future = "user 1's frames are stamped 0.30 s after the clock (the tracker's clock is off): dropped"
+    stall = "polled 0.80 s after the previous poll (this process stalled): user 1 is not lost for 0.30 s"
+    assert throttle.due(future, 100.0)
+    assert throttle.due(stall, 100.1)                          # another kind: logged
+    assert not throttle.due(future.replace("0.30", "0.41"), 101.0)   # the same kind, other figures
+    assert not throttle.due(stall, 104.0)
+    assert throttle.due(stall, 105.2)                          # the period is over
+    assert throttle.due(future, 50.0)                          # the clock went back: logged again
