@@ -129,6 +129,8 @@ class KinematicRiskCheck:
         self._body = np.array([joint_model.index(n) for n in joint_model.joint_names
                                if not any(part in n for part in ("hand", "wrist", "elbow"))])
         self._keep_s = max(fall_within_s, baseline_s, run_within_s + speed_span_s)
+        # the up axis turned tilt_change_deg: the chord between the two unit vectors
+        self._tilt_chord = 2.0 * np.sin(np.radians(tilt_change_deg) / 2.0)
         self.reset()
 
     def reset(self) -> None:
@@ -191,10 +193,9 @@ class KinematicRiskCheck:
         return self._last  # an invalid torso keeps the previous frame's evidence
 
     def _track_tilt(self, stamp: float, up_axis: np.ndarray) -> None:
-        if self._up_axis is not None and np.isfinite(up_axis).all():
-            turned = 2.0 * np.arcsin(min(1.0, float(np.linalg.norm(up_axis - self._up_axis)) / 2.0))
-            if np.degrees(turned) > self.tilt_change_deg:
-                self._tilted_at = stamp
+        if self._up_axis is not None and np.isfinite(up_axis).all() and \
+                float(np.linalg.norm(up_axis - self._up_axis)) > self._tilt_chord:
+            self._tilted_at = stamp
         self._up_axis = up_axis.copy()
 
     def _sensor_settled(self, stamp: float) -> bool:
@@ -280,8 +281,8 @@ class KinematicRiskCheck:
         # jumping: torso and both feet above their recent baselines on one frame, all of
         # them frames with the sensor's tilt settled
         settled = h[:, 6] > 0.5
-        if activities.JUMPING in self.risk_classes and settled[since(self.jump_within_s):].any():
-            base, last = since(self.baseline_s), since(self.jump_within_s)
+        base, last = since(self.baseline_s), since(self.jump_within_s)
+        if activities.JUMPING in self.risk_classes and settled[last:].any():
             baseline = _median(z[base:][settled[base:]])
             torso_up = (z[last:] - baseline >= self.jump_rise_m) & settled[last:]
             if torso_up.any():
