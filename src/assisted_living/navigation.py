@@ -249,10 +249,11 @@ class SearchPlan:
       Skipped without a spot;
     * ``back_off``: when the person was lost nearer than ``back_off_within_m`` to the robot
       (the follower's prediction at the loss; the Kinect sees no depth nearer than 0.8 m,
-      and at 1.2 m its view cuts off a standing person's head and feet), go to a place
-      ``back_off_min_m`` to ``back_off_max_m`` from there, facing it (:func:`spot_viewpoint`
+      and at 1.2 m its view cuts off a standing person's head and feet), they may be
+      anywhere from the robot's feet to the prediction: go to a place ``back_off_min_m`` to
+      ``back_off_max_m`` from the midpoint of the two, facing it (:func:`spot_viewpoint`
       with those distances), and look from it as from a spot's viewpoint. Skipped when the
-      person was farther, or with no fresh prediction;
+      person was farther, with no fresh prediction, or with the robot's pose unknown;
     * ``predicted``: turn in place to face where the follower's Kalman filter predicted the
       person (``follower/predicted_person``, one second ahead, thesis section 4.5), if
       that prediction is at most ``prediction_max_age`` s old at the loss (else skipped);
@@ -359,6 +360,7 @@ class ExplorationScheduler:
     def reset(self) -> None:
         self.state = self.EXPLORING
         self.target: Optional[Tuple[float, float]] = None
+        self.back_off_target: Optional[Tuple[float, float]] = None
         self._prediction: Optional[Tuple[float, float, float]] = None
         self._last_goal_time = None
         self._started = None
@@ -457,10 +459,14 @@ class ExplorationScheduler:
             fresh = (self._prediction is not None
                      and t - self._prediction[0] <= self.search.prediction_max_age)
             self.target = self._prediction[1:] if fresh else None
-            close = fresh and robot is not None and \
-                robot.distance_to(*self.target) < self.search.back_off_within_m
+            self.back_off_target = None
+            if fresh and robot is not None and \
+                    robot.distance_to(*self.target) < self.search.back_off_within_m:
+                # nearer than the Kinect sees: anywhere from the robot to the prediction
+                self.back_off_target = ((robot.x + self.target[0]) / 2.0,
+                                        (robot.y + self.target[1]) / 2.0)
             self._steps = [s for s in self.search.order if (s != "predicted" or fresh)
-                           and (s != "back_off" or close)]
+                           and (s != "back_off" or self.back_off_target is not None)]
             self._last_goal_time = None
             self._look_side = None
             self._viewpoints, self._search_spot = [], None
@@ -527,8 +533,8 @@ class ExplorationScheduler:
     def goal(self, action: str, robot: Optional[Pose2D], generator: "RandomGoalGenerator",
              target: Optional[Tuple[float, float]] = None) -> Pose2D:
         """The goal of a ``step`` action: ``view`` goes to :func:`spot_viewpoint` (or, with
-        none, faces the spot), ``back_off`` goes to :func:`spot_viewpoint` of ``target`` at
-        the back-off's distances (or, with none, faces it), ``face`` turns to ``target`` (the prediction, when known),
+        none, faces the spot), ``back_off`` goes to :func:`spot_viewpoint` of
+        :attr:`back_off_target` at the back-off's distances (or, with none, faces it), ``face`` turns to ``target`` (the prediction, when known),
         ``look`` (or ``face`` without a target) turns by a full turn's share towards
         :meth:`look_side`, ``send`` (or a turn with the robot's pose unknown) is a random
         goal. Raises RuntimeError when no random goal far enough from the robot is found."""
@@ -543,9 +549,10 @@ class ExplorationScheduler:
                 return face_goal(robot, *spot)
             self._viewpoints.append((view.x, view.y))
             return view
-        if action == "back_off" and robot is not None and target is not None:
-            view = spot_viewpoint(target, robot, generator, self.search.backing_off())
-            return view if view is not None else face_goal(robot, *target)
+        centre = self.back_off_target
+        if action == "back_off" and robot is not None and centre is not None:
+            view = spot_viewpoint(centre, robot, generator, self.search.backing_off())
+            return view if view is not None else face_goal(robot, *centre)
         if action == "face" and robot is not None and target is not None:
             return face_goal(robot, *target)
         if action in ("face", "look") and robot is not None:

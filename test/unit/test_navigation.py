@@ -465,10 +465,41 @@ def test_a_person_lost_too_close_is_looked_at_from_farther_back_first():
     assert actions[:2] == [(0.5, "back_off", s.BACKING_OFF),      # start_after, then back
                            (5.5, "face", s.LOOKING_AT_PREDICTION)]  # reached at 2.5, looked 3 s
     goal = steps[0][3]
-    distance = math.hypot(goal.x - 1.3, goal.y - 1.7)
+    centre = (0.9, 1.6)                               # between the robot and the prediction
+    assert s.back_off_target == pytest.approx(centre)
+    distance = math.hypot(goal.x - centre[0], goal.y - centre[1])
     assert plan.back_off_min_m - 1e-9 <= distance <= plan.back_off_max_m + 1e-9
-    assert goal.yaw == pytest.approx(math.atan2(1.7 - goal.y, 1.3 - goal.x))
+    assert goal.yaw == pytest.approx(math.atan2(centre[1] - goal.y, centre[0] - goal.x))
     assert goal.x < robot.x                           # away from the person, not past them
+
+
+def _torso_seen(pose, torso, tilt_deg):
+    from assisted_living.sim.home import KinectSpec, SensorView
+    from assisted_living.synthesis.sensor import SensorPose
+    view = SensorView.from_sensor_pose(SensorPose(pose.x, pose.y, 1.1, pose.yaw, tilt_deg))
+    return bool(KinectSpec().in_view(view.to_sensor(np.array([torso])))[0])
+
+
+def test_a_person_fallen_at_the_robots_side_during_a_step_aside_is_seen_from_the_back_off():
+    """The hour soak's one missed fall, as measured: the person walked at the robot, it
+    stepped aside, and they fell beside it (torso 0.58 m from the Kinect, too close for any
+    turn in place). The loss counted at the step aside's end, 0.8 m from the prediction.
+    From the back-off's viewpoint of the midpoint the torso is in view at both of
+    kinect_tilt's search tilts (-15 and -27 degrees), 17-19 degrees to the side; from a
+    viewpoint of the prediction it is not at -15 (and 25 of the view's 28.5 at -27)."""
+    robot = Pose2D(0.92, 0.95, math.radians(-84.0))     # after the step aside
+    prediction, torso = (1.56, 0.49), (1.02, 1.52, 0.22)
+    s = ExplorationScheduler(goal_period=5.0, search=SearchPlan(start_after=0.5))
+    s.on_person(0.0, True); s.step(0.0)
+    s.on_prediction(-1.6, *prediction)                   # the last, as tracking was lost
+    s.on_person(0.0, False, robot)
+    generator = _generator()
+    assert _search_with_goals(s, 0.1, 1.0, robot, generator)[0][1] == "back_off"
+    view = s.goal("back_off", robot, generator, s.target)
+    assert _torso_seen(view, torso, -15.0) and _torso_seen(view, torso, -27.0)
+    from assisted_living.navigation import spot_viewpoint
+    by_prediction = spot_viewpoint(prediction, robot, generator, s.search.backing_off())
+    assert not _torso_seen(by_prediction, torso, -15.0)
 
 
 @pytest.mark.parametrize("prediction, robot_known", [((3.0, 0.0), True),     # 2 m away: not too close
