@@ -534,7 +534,8 @@ class ExplorationScheduler:
              target: Optional[Tuple[float, float]] = None) -> Pose2D:
         """The goal of a ``step`` action: ``view`` goes to :func:`spot_viewpoint` (or, with
         none, faces the spot), ``back_off`` goes to :func:`spot_viewpoint` of
-        :attr:`back_off_target` at the back-off's distances (or, with none, faces it), ``face`` turns to ``target`` (the prediction, when known),
+        :attr:`back_off_target` at the back-off's distances (or, with none, faces it),
+        ``face`` turns to ``target`` (the prediction, when known),
         ``look`` (or ``face`` without a target) turns by a full turn's share towards
         :meth:`look_side`, ``send`` (or a turn with the robot's pose unknown) is a random
         goal. Raises RuntimeError when no random goal far enough from the robot is found."""
