@@ -25,10 +25,10 @@ import numpy as np
 from ..activities import FALLING_DOWN, JUMPING, RISK_ACTIVITIES, RUNNING
 from ..params import check_number
 from ..speech.vocabulary import normalise_phrase
+from .run_report import MAX_QUESTION_LATENCY_S    # the demo's check; the soak counts the falls over it
 
 NEAR_BEFORE_S = 1.0     # an alarm this long before a ground-truth run of its class is near it ...
 NEAR_AFTER_S = 10.0     # ... and this long after the run ends (the demo's WARN_GRACE_S)
-MAX_QUESTION_LATENCY_S = 2.0
 
 # the daily activities and their durations (s, uniform), with the synthesiser's options
 DAILY = (
