@@ -39,4 +39,5 @@ step_aside_angle: 1.2         # rad turned away from the person
 step_aside_distance: 0.6      # m driven forward after the turn
 step_aside_linear_speed: 0.4  # m/s
 step_aside_angular_speed: 1.5 # rad/s (also the turn back to the person's predicted position)
+step_aside_max_drop: 0.1      # m: a torso come down more than this in prediction_horizon is falling, not walking past: no step aside (a simulated walker's came down at most 0.073 m in 1 s)
 watch: true                   # not following: turn in place to keep the tracked person in view

@@ -21,6 +21,7 @@ pose in that frame turns them into ``base_link`` coordinates (x forward, y left)
 seconds on one clock (ROS time in the node).
 """
 import math
+from collections import deque
 from dataclasses import dataclass, fields
 from typing import Optional, Tuple
 
@@ -209,6 +210,7 @@ class FollowerParams:
     step_aside_distance: float = 0.6    # m, forward drive of the step-aside manoeuvre
     step_aside_linear_speed: float = 0.4   # m/s
     step_aside_angular_speed: float = 1.5  # rad/s, also the turn back
+    step_aside_max_drop: float = 0.1    # m the torso may have come down in prediction_horizon s
     watch: bool = True                  # not following: turn in place to keep the person in view
 
     def __post_init__(self):
@@ -327,7 +329,9 @@ class PersonFollower:
        once, no ramp (``hold``): never move on stale data;
     4. the person predicted ``prediction_horizon`` s ahead within ``collision_distance`` of
        the robot, and closer than now (coming towards it) -> a step aside starts, turning
-       away from the side the person is on;
+       away from the side the person is on; not while their torso has come down more than
+       ``step_aside_max_drop`` in the last ``prediction_horizon`` s (falling towards the
+       robot: the turn would take the fall out of view);
     5. farther than ``follow_distance``: drive forward (proportional to the distance error
        past the dead band, plus the person's own speed along the robot's heading), slowed
        by the bearing and zero beyond ``turn_before_drive_angle`` (``following``);
@@ -352,6 +356,7 @@ class PersonFollower:
     def reset(self) -> None:
         """Forget the person, the manoeuvre and the command history."""
         self.predictor.reset()
+        self._heights: deque = deque()          # (t, torso height) over the last prediction_horizon s
         self._manoeuvre: Optional[StepAsideManoeuvre] = None
         self._turning = False
         self._last_linear = 0.0
@@ -386,10 +391,26 @@ class PersonFollower:
                 self.reset()
             self.user_id = user_id
 
-    def on_measurement(self, t: float, x: float, y: float, user_id: Optional[int] = None) -> bool:
-        """A torso measurement in the fixed frame; False when ignored (NaN, not newer)."""
+    def on_measurement(self, t: float, x: float, y: float, user_id: Optional[int] = None,
+                       z: Optional[float] = None) -> bool:
+        """A torso measurement in the fixed frame (``z``: its height, when known); False
+        when ignored (NaN, not newer)."""
         self._set_user(user_id)
-        return self.predictor.update(t, x, y)
+        if not self.predictor.update(t, x, y):
+            return False
+        if z is not None and math.isfinite(z):
+            self._heights.append((t, float(z)))
+            while self._heights[0][0] < t - self.params.prediction_horizon:
+                self._heights.popleft()
+        return True
+
+    def going_down(self) -> Optional[float]:
+        """How far the torso came down (m) over the last ``prediction_horizon`` s of
+        measurements, when more than ``step_aside_max_drop``; else None."""
+        if not self._heights:
+            return None
+        drop = max(z for _, z in self._heights) - self._heights[-1][1]
+        return drop if drop > self.params.step_aside_max_drop else None
 
     def _stop(self, now: float, mode: str, reason: str) -> FollowerCommand:
         self._manoeuvre = None
@@ -498,7 +519,9 @@ class PersonFollower:
             predicted_distance = math.hypot(ahead_x, ahead_y)
             # "a person coming in the robot direction": predicted close, and coming closer (a
             # person who already passed, or stands near, is faced, not stepped away from)
-            if predicted_distance < min(p.collision_distance, math.hypot(local_x, local_y)):
+            # a person coming down is falling, not walking past: turning away loses the fall
+            if predicted_distance < min(p.collision_distance, math.hypot(local_x, local_y)) \
+                    and self.going_down() is None:
                 direction = -1 if local_y >= 0 else 1       # turn away from the person's side
                 self._manoeuvre = StepAsideManoeuvre(p, direction, now)
                 v, w = self._manoeuvre.command(now)

@@ -212,6 +212,37 @@ def test_predicted_collision_starts_step_aside_away_from_the_person():
     assert (len(commands) - start) / RATE < StepAsideManoeuvre(f.params, -1, 0.0).turn_time
 
 
+# The torso of a five-minute soak's first fall, at home_sim's 10 Hz (s from the onset, x, y,
+# height, in odom), up to the frame before it left the view; the Kinect stood at (1.709,
+# -0.163) facing 0.65 rad. The person stood still 1.17 m away, then fell towards the robot.
+RECORDED_FALL = ((-0.06, 2.709, 0.431, 0.912), (0.04, 2.694, 0.435, 0.911),
+                 (0.13, 2.622, 0.454, 0.900), (0.24, 2.603, 0.459, 0.844),
+                 (0.33, 2.567, 0.469, 0.779), (0.44, 2.333, 0.531, 0.722))
+
+
+@pytest.mark.parametrize("max_drop, steps_aside", [(0.1, False),      # config/follower.yaml's
+                                                   (10.0, True)])     # no height rule
+def test_a_person_falling_towards_the_robot_is_not_stepped_aside_from(max_drop, steps_aside):
+    """Measured in the 5-minute soak: the prediction of the falling torso came within 1 m,
+    and the robot stepped aside 0.39 s after the onset, turned the fall out of view and found
+    the person only getting up, 21 s later. With the height rule it stays facing them."""
+    f = make_follower(step_aside_max_drop=max_drop)
+    robot = Pose2D(1.709, -0.163, 0.65)
+    times = np.arange(-2.0, 0.44, 1.0 / RATE)
+    track = np.array(RECORDED_FALL)
+    standing = times < track[0, 0]
+    x = np.where(standing, track[0, 1], np.interp(times, track[:, 0], track[:, 1]))
+    y = np.where(standing, track[0, 2], np.interp(times, track[:, 0], track[:, 2]))
+    z = np.where(standing, track[0, 3], np.interp(times, track[:, 0], track[:, 3]))
+    modes = []
+    for t, xk, yk, zk in zip(times, x, y, z):
+        f.on_measurement(t, xk, yk, 1, zk)
+        modes.append(f.command(t, robot).mode)
+    assert (STEP_ASIDE in modes) == steps_aside
+    if not steps_aside:
+        assert modes[-1] == FACING and f.going_down() > max_drop
+
+
 def test_step_aside_manoeuvre_is_turn_then_forward():
     p = FollowerParams()
     m = StepAsideManoeuvre(p, direction=1, start=10.0)

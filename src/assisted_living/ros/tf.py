@@ -158,7 +158,12 @@ class TfListener:
 
     def point_xy(self, frame_id: str, stamp, xyz, target: str, timeout: float,
                  max_skew: Optional[float] = None) -> Tuple[float, float]:
-        """(x, y) in ``target`` of a point of ``frame_id`` at ROS time ``stamp``, waiting up
+        """(x, y) of :meth:`point_xyz`."""
+        return self.point_xyz(frame_id, stamp, xyz, target, timeout, max_skew)[:2]
+
+    def point_xyz(self, frame_id: str, stamp, xyz, target: str, timeout: float,
+                  max_skew: Optional[float] = None) -> Tuple[float, float, float]:
+        """(x, y, z) in ``target`` of a point of ``frame_id`` at ROS time ``stamp``, waiting up
         to ``timeout`` s for the transform at that stamp; with ``max_skew``, else the newest
         transform if it is within that many seconds of the stamp. ROS time going back during
         the wait raises LookupError (the point's stamp is of the old timeline)."""
@@ -167,7 +172,7 @@ class TfListener:
         point.point.x, point.point.y, point.point.z = xyz
         try:
             out = self.buffer.transform(point, target, rospy.Duration(timeout))
-            return out.point.x, out.point.y
+            return out.point.x, out.point.y, out.point.z
         except tf2_ros.TransformException as exc:
             error = str(exc)
         except rospy.ROSTimeMovedBackwardsException:   # tf2's wait sleeps in ROS time
@@ -183,7 +188,7 @@ class TfListener:
         if skew > max_skew:
             raise LookupError(f"newest transform is {skew:.2f} s from the measurement")
         out = tf2_geometry_msgs.do_transform_point(point, t)
-        return out.point.x, out.point.y
+        return out.point.x, out.point.y, out.point.z
 
     def pose2d_of(self, pose: PoseStamped, target: str, timeout: float) -> Pose2D:
         """A PoseStamped as a planar pose in ``target`` (the newest transform, waiting up to
