@@ -6,7 +6,10 @@ starts empty: no node, no topic, no service, no parameter. The peer connections 
 exist keep working (they are node to node), but no node started later (a respawned one, a
 ``rostopic echo``) can find this node, and a respawned node finds no parameter.
 
-``MasterWatch`` polls the master (``lookupNode`` of this node, every ``period`` s). When the
+``MasterWatch`` polls the master (``lookupService`` of this node's ``~get_loggers``, which
+rospy registers with the rest at init, every ``period`` s; not ``lookupNode``: rospy's logging
+subscribes to a cached parameter at each log line, so a new master knows the node's URI as
+soon as it logs, with none of its topics registered). When the
 master answers but no longer knows this node, it is a new master: the watch puts back the
 parameters the master held when the node started (only those the new master lacks), registers
 every publication, subscription and service of this node again, and hands each subscription
@@ -56,10 +59,11 @@ class MasterWatch:
 
     def _run(self):
         known, reachable = False, True
+        probe = f"{self.name}/get_loggers"
         while not self._stop.wait(self.period) and not rospy.is_shutdown():
             try:
-                uri = self.master.lookupNode(self.name)
-                known = known or uri == self.uri
+                uri = self.master.lookupService(probe)
+                known = known or uri == dict(get_service_manager().get_services()).get(probe)
                 if not reachable:
                     rospy.loginfo(f"{self.name}: the ROS master answers again")
                 reachable = True
