@@ -1,4 +1,4 @@
-# The 5-minute soak of test/open_defects/soak_short.test (docs/home-sim.md, "The soak"), written by
+# The 5-minute soak of test/soak_short.test (docs/home-sim.md, "The soak"), written by
 # assisted_living.sim.soak.daily_life(LifeSpec(duration=300, seed=1, falls=2, runs=1, jumps=1,
 # min_fall_gap_s=60)); test/unit/test_soak.py checks it is that output. Do not edit by hand.
 name: soak_300s_seed1
